@@ -1,0 +1,3 @@
+//! One file per subcommand: argument parsing and printing; the work happens in the library.
+
+pub mod sensors;

@@ -1,0 +1,7 @@
+//! dikslam: a networked DIK-SLAM service. The engine (`sensors`, `vision`, `slam`, `nav`, `eval`)
+//! is synchronous and deterministic; `store` and `service` wrap it; `sim` and `datasets` only
+//! produce frames.
+
+pub mod geometry;
+pub mod sensors;
+pub mod slam;

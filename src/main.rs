@@ -1,0 +1,28 @@
+//! The `dikslam` command line: each subcommand is a thin call into the library.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "dikslam",
+    version,
+    about = "DIK-SLAM: Monte-Carlo SLAM with kidnap recovery, as a service"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the sensor configuration a session uses by default, as JSON.
+    Sensors,
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Sensors => cli::sensors::run(),
+    }
+}
