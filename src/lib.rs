@@ -5,3 +5,6 @@
 pub mod geometry;
 pub mod sensors;
 pub mod slam;
+pub mod store;
+pub mod config;
+pub mod service;

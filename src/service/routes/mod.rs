@@ -1,0 +1,8 @@
+//! One file per HTTP resource, each with its own `router()`.
+
+pub mod frames;
+pub mod health;
+pub mod maps;
+pub mod reads;
+pub mod sessions;
+pub mod stream;
