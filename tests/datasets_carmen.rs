@@ -1,0 +1,108 @@
+//! The bundled CARMEN logs: counts, time rule, gaps, and raw odometry as far from the
+//! reference as the data README says (a reader that leaks the reference scores centimetres).
+
+use dikslam::datasets::carmen::{CarmenLog, TimeSource};
+use dikslam::geometry::Pose2;
+use std::path::PathBuf;
+
+fn log_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/carmen")
+        .join(format!("{name}-corrected.log.gz"))
+}
+
+/// name, scans, beams, time source, ATE (m) the data README gives.
+const LOGS: [(&str, usize, usize, TimeSource, f64); 7] = [
+    ("intel", 910, 180, TimeSource::ScanIndex, 24.0),
+    ("aces", 440, 180, TimeSource::Timestamps, 5.4),
+    ("csail", 406, 361, TimeSource::ScanIndex, 5.7),
+    ("freiburg-101", 292, 360, TimeSource::Timestamps, 8.6),
+    ("fhw", 488, 180, TimeSource::Timestamps, 26.0),
+    ("edmonton", 340, 180, TimeSource::Timestamps, 2.5),
+    ("seattle", 241, 361, TimeSource::Timestamps, 2.7),
+];
+
+/// Planar ATE RMSE after the least-squares rigid alignment of `est` onto `gt`.
+fn planar_ate(gt: &[(f64, Pose2)], est: &[(f64, Pose2)]) -> f64 {
+    let n = gt.len() as f64;
+    let mean = |v: &[(f64, Pose2)]| {
+        let (sx, sy) = v
+            .iter()
+            .fold((0.0, 0.0), |a, (_, p)| (a.0 + p.x, a.1 + p.y));
+        (sx / n, sy / n)
+    };
+    let (gx, gy) = mean(gt);
+    let (ex, ey) = mean(est);
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for ((_, q), (_, p)) in gt.iter().zip(est) {
+        let (px, py, qx, qy) = (p.x - ex, p.y - ey, q.x - gx, q.y - gy);
+        sxx += px * qx + py * qy;
+        sxy += px * qy - py * qx;
+    }
+    let theta = sxy.atan2(sxx);
+    let (s, c) = theta.sin_cos();
+    let sse: f64 = gt
+        .iter()
+        .zip(est)
+        .map(|((_, q), (_, p))| {
+            let (px, py) = (p.x - ex, p.y - ey);
+            let ax = c * px - s * py + gx - q.x;
+            let ay = s * px + c * py + gy - q.y;
+            ax * ax + ay * ay
+        })
+        .sum();
+    (sse / n).sqrt()
+}
+
+#[test]
+fn bundled_logs_match_the_data_readme() {
+    for (name, scans, beams, time, ate_m) in LOGS {
+        let log = CarmenLog::open(&log_path(name)).unwrap();
+        assert_eq!(log.len(), scans, "{name}: scans");
+        assert_eq!(
+            log.frame(0).unwrap().scan.unwrap().len(),
+            beams,
+            "{name}: beams"
+        );
+        assert_eq!(log.time_source(), time, "{name}: time rule");
+        let gaps: &[usize] = if name == "seattle" { &[26] } else { &[] };
+        assert_eq!(log.intervals_without_odometry(), gaps, "{name}: gaps");
+        let ate = planar_ate(&log.reference_poses(), &log.odometry_poses());
+        println!("{name}: raw odometry ATE {ate:.3} m (README {ate_m} m)");
+        assert!(
+            (ate - ate_m).abs() <= 0.25 * ate_m,
+            "{name}: ATE {ate} m, the README says about {ate_m} m"
+        );
+    }
+}
+
+#[test]
+fn a_truncated_gzip_log_is_an_error() {
+    let bytes = std::fs::read(log_path("edmonton")).unwrap();
+    for keep in [bytes.len() / 2, bytes.len() - 4] {
+        let dir = tempfile::tempdir().unwrap();
+        let cut = dir.path().join("cut.log.gz");
+        std::fs::write(&cut, &bytes[..keep]).unwrap();
+        let err = CarmenLog::open(&cut).unwrap_err();
+        assert!(
+            matches!(err, dikslam::datasets::DatasetError::Corrupt { .. }),
+            "{keep} bytes: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_plain_log_reads_like_its_gzip() {
+    use std::io::Read;
+    let mut text = Vec::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(log_path("seattle")).unwrap())
+        .read_to_end(&mut text)
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("seattle.log");
+    std::fs::write(&plain, text).unwrap();
+    let a = CarmenLog::open(&plain).unwrap();
+    let b = CarmenLog::open(&log_path("seattle")).unwrap();
+    assert_eq!(a.odometry_poses(), b.odometry_poses());
+    assert_eq!(a.frame(100).unwrap(), b.frame(100).unwrap());
+}
