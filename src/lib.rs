@@ -2,6 +2,7 @@
 //! is synchronous and deterministic; `store` and `service` wrap it; `sim` and `datasets` only
 //! produce frames.
 
+pub mod eval;
 pub mod geometry;
 pub mod sensors;
 pub mod slam;
