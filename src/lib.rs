@@ -3,6 +3,7 @@
 //! produce frames.
 
 pub mod datasets;
+pub mod eval;
 pub mod geometry;
 pub mod sensors;
 pub mod slam;
