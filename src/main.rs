@@ -19,10 +19,13 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
+    Dataset(cli::dataset::DatasetArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Dataset(args) => cli::dataset::run(args),
     }
 }

@@ -8,7 +8,8 @@ mod lines;
 mod raw_odometry;
 
 use super::text::NumberedLines;
-use super::{DatasetError, DatasetInfo};
+use super::{Dataset, DatasetError, DatasetInfo};
+use crate::eval::Trajectory;
 use crate::geometry::Pose2;
 use crate::sensors::{Frame, LidarConfig, Odometry, Scan, SensorConfig};
 use lines::{LaserKind, LaserLine, Record};
@@ -314,7 +315,7 @@ impl CarmenLog {
             TimeSource::ScanIndex => "scan times: the scan index, one second per scan (the timestamps are not all > 0 and strictly increasing)".to_string(),
         }];
         notes.push(format!(
-            "odometry: raw motion reconstructed from {} re-anchored ODOM lines; reference: the corrected {kind_name} poses (a SLAM result, not ground truth)",
+            "odometry: raw motion reconstructed from the {} ODOM lines, which the corrector re-anchored on every corrected pose; reference: the corrected {kind_name} poses (a SLAM result, not ground truth)",
             self.odom_lines
         ));
         let gaps = self.intervals_without_odometry();
@@ -365,6 +366,30 @@ impl CarmenLog {
             has_reference: true,
             notes,
         }
+    }
+}
+
+impl Dataset for CarmenLog {
+    fn info(&self) -> Result<DatasetInfo, DatasetError> {
+        Ok(CarmenLog::info(self))
+    }
+
+    fn sensor_config(&self) -> SensorConfig {
+        self.sensors
+    }
+
+    fn frames(
+        &self,
+    ) -> Result<Box<dyn Iterator<Item = Result<Frame, DatasetError>> + '_>, DatasetError> {
+        Ok(Box::new((0..self.len()).map(|k| self.frame(k))))
+    }
+
+    fn reference(&self) -> Result<Option<Trajectory>, DatasetError> {
+        Ok(Some(Trajectory::from_planar(self.reference_poses())))
+    }
+
+    fn odometry(&self) -> Result<Option<Trajectory>, DatasetError> {
+        Ok(Some(Trajectory::from_planar(self.odometry_poses())))
     }
 }
 

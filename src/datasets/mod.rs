@@ -8,7 +8,11 @@ mod text;
 pub use carmen::CarmenLog;
 pub use error::DatasetError;
 
+use crate::eval::Trajectory;
+use crate::sensors::{Frame, SensorConfig};
 use serde::Serialize;
+use std::path::Path;
+use std::str::FromStr;
 
 /// Which reader to use; `Auto` decides from the path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -18,6 +22,22 @@ pub enum Format {
     Tum,
     Carmen,
     Sim,
+}
+
+impl FromStr for Format {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(Self::Auto),
+            "tum" => Ok(Self::Tum),
+            "carmen" => Ok(Self::Carmen),
+            "sim" => Ok(Self::Sim),
+            other => Err(format!(
+                "unknown dataset format '{other}': use auto, tum, carmen or sim"
+            )),
+        }
+    }
 }
 
 /// A summary of what a dataset holds, for `dikslam dataset info`.
@@ -34,4 +54,69 @@ pub struct DatasetInfo {
     pub has_reference: bool,
     /// What the reader assumed or had to fill in (time rule, gaps without odometry, ...).
     pub notes: Vec<String>,
+}
+
+/// A recorded dataset: frames in time order, plus the trajectories that come with it.
+pub trait Dataset {
+    /// What the dataset holds.
+    fn info(&self) -> Result<DatasetInfo, DatasetError>;
+    /// The sensor configuration every frame is valid for.
+    fn sensor_config(&self) -> SensorConfig;
+    /// The frames in time order, decoded one at a time as the iterator reaches them.
+    fn frames(
+        &self,
+    ) -> Result<Box<dyn Iterator<Item = Result<Frame, DatasetError>> + '_>, DatasetError>;
+    /// The reference poses (ground truth, or the corrected poses of a CARMEN log), if any.
+    fn reference(&self) -> Result<Option<Trajectory>, DatasetError>;
+    /// The raw odometry at the frame times (planar, z = 0), if the dataset has odometry.
+    fn odometry(&self) -> Result<Option<Trajectory>, DatasetError>;
+}
+
+/// Opens a dataset: a CARMEN log file, or a TUM RGB-D folder. `Auto` picks the reader from
+/// what is at `path` (a folder with `rgb.txt` or `depth.txt` is TUM; a file whose first lines
+/// are CARMEN messages is CARMEN).
+pub fn open(path: &Path, format: Format) -> Result<Box<dyn Dataset>, DatasetError> {
+    match format {
+        Format::Carmen => Ok(Box::new(CarmenLog::open(path)?)),
+        Format::Tum => Err(DatasetError::Unsupported {
+            path: path.to_path_buf(),
+            reason: "the TUM RGB-D folder reader is not part of this build yet".into(),
+        }),
+        Format::Sim => Err(DatasetError::Unsupported {
+            path: path.to_path_buf(),
+            reason: "the simulator folder reader is not part of this build yet".into(),
+        }),
+        // `detect` never answers `Auto`, so this recurses once.
+        Format::Auto => open(path, detect(path)?),
+    }
+}
+
+/// Lines looked at when sniffing a file for CARMEN messages.
+const SNIFF_LINES: usize = 200;
+
+/// Tells the format from what is at `path` (never `Auto`).
+pub fn detect(path: &Path) -> Result<Format, DatasetError> {
+    let meta = std::fs::metadata(path).map_err(|e| DatasetError::io(path, e))?;
+    if meta.is_dir() {
+        if path.join("rgb.txt").is_file() || path.join("depth.txt").is_file() {
+            return Ok(Format::Tum);
+        }
+        return Err(DatasetError::Unsupported {
+            path: path.to_path_buf(),
+            reason: "a folder without rgb.txt or depth.txt is not a TUM RGB-D dataset; pass --format to choose a reader".into(),
+        });
+    }
+    for item in text::NumberedLines::open(path)?.take(SNIFF_LINES) {
+        let (_, line) = item?;
+        let first = line.split_whitespace().next().unwrap_or("");
+        if matches!(first, "ODOM" | "FLASER" | "ROBOTLASER1" | "PARAM") {
+            return Ok(Format::Carmen);
+        }
+    }
+    Err(DatasetError::Unsupported {
+        path: path.to_path_buf(),
+        reason: format!(
+            "no CARMEN message (ODOM, FLASER, ROBOTLASER1, PARAM) in the first {SNIFF_LINES} lines; pass --format to choose a reader"
+        ),
+    })
 }
