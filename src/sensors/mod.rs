@@ -7,6 +7,7 @@ mod frame;
 mod image;
 mod odometry;
 mod scan;
+mod virtual_scan;
 
 pub use config::{LidarConfig, SensorConfig};
 pub use error::SensorError;
@@ -14,3 +15,7 @@ pub use frame::Frame;
 pub use image::{DepthImage, RgbImage, decode_depth_png, decode_rgb};
 pub use odometry::Odometry;
 pub use scan::Scan;
+pub use virtual_scan::{
+    VirtualScan, VirtualScanConfig, VirtualScanError, back_project, depth_to_laserscan,
+    virtual_scan,
+};
