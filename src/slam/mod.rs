@@ -2,6 +2,9 @@
 
 mod occupancy_map;
 mod pipeline;
+pub mod scan_matcher;
+#[cfg(test)]
+pub(crate) mod synthetic_room;
 
 pub use occupancy_map::{
     FREE, ImageInterpretation, ImageMode, MapError, OCCUPIED, OccupancyMap, UNKNOWN,

@@ -1,0 +1,235 @@
+use super::*;
+use crate::geometry::wrap_angle;
+use crate::slam::synthetic_room::{random_room, scan_room};
+use std::f64::consts::PI;
+
+fn errors(a: &Pose2, b: &Pose2) -> (f64, f64) {
+    (a.distance(b), wrap_angle(a.theta - b.theta).abs())
+}
+
+#[test]
+fn recovers_the_relative_pose_in_random_rooms() {
+    let cfg = ScanMatcherConfig::default();
+    for seed in 0..6u64 {
+        let p0 = Pose2::new(3.0, 2.5, 0.3 + seed as f64);
+        let p1 = p0.compose(&Pose2::new(0.6, -0.3, 0.25));
+        let room = random_room(seed, 8.0, 6.0, 10, &[p0, p1]);
+        let beams = if seed % 2 == 0 { 541 } else { 181 };
+        let fov = if beams == 541 { 1.5 * PI } else { PI };
+        let s0 = scan_room(&room, &p0, beams, fov, 20.0, 0.01, seed * 7 + 1);
+        let s1 = scan_room(&room, &p1, beams, fov, 20.0, 0.01, seed * 7 + 2);
+        let truth = p0.between(&p1);
+        // Odometry off by 0.5 m and 10°.
+        let guess = truth.compose(&Pose2::new(0.35, -0.35, 10f64.to_radians()));
+        let r = match_scans(
+            &s0,
+            &s1,
+            &Pose2::identity(),
+            &guess,
+            &SearchWindow::new(0.8, 15f64.to_radians()),
+            &cfg,
+        )
+        .unwrap();
+        let (dt, dr) = errors(&r.pose, &truth);
+        if std::env::var("DIKSLAM_DEBUG").is_ok() {
+            let reference = ScanReference::from_scan(&s0, &Pose2::identity(), &cfg).unwrap();
+            let q = scan_points(&s1, &Pose2::identity());
+            let fromtruth = reference.refine_points(&q, &truth).unwrap();
+            eprintln!(
+                "seed {seed}: {dt:.4} m {:.3} deg score {:.3}, resp {:.3}; refine from truth {:?} score {:.3}",
+                dr.to_degrees(),
+                r.score,
+                r.response,
+                errors(&fromtruth.pose, &truth),
+                fromtruth.score
+            );
+        }
+        assert!(
+            dt < 0.02 && dr < 0.5f64.to_radians(),
+            "seed {seed}: {dt} m {} deg",
+            dr.to_degrees()
+        );
+        assert!(r.score > 0.8, "seed {seed}: score {}", r.score);
+        let cov = r.covariance().unwrap();
+        assert!(cov[(0, 0)] > 0.0 && cov[(0, 0)].sqrt() < 0.05);
+    }
+}
+
+#[test]
+fn a_wrong_place_gets_a_low_score() {
+    let cfg = ScanMatcherConfig::default();
+    let p = Pose2::new(3.0, 2.5, 0.0);
+    let a = random_room(11, 8.0, 6.0, 12, &[p]);
+    let b = random_room(12, 5.0, 9.0, 12, &[p]);
+    let sa = scan_room(&a, &p, 541, 1.5 * PI, 20.0, 0.01, 1);
+    let sb = scan_room(&b, &p, 541, 1.5 * PI, 20.0, 0.01, 2);
+    let r = match_scans(
+        &sa,
+        &sb,
+        &Pose2::identity(),
+        &Pose2::identity(),
+        &SearchWindow::new(1.0, 20f64.to_radians()),
+        &cfg,
+    )
+    .unwrap();
+    assert!(r.score < 0.5, "score {}", r.score);
+    let same = match_scans(
+        &sa,
+        &scan_room(&a, &p, 541, 1.5 * PI, 20.0, 0.01, 3),
+        &Pose2::identity(),
+        &Pose2::identity(),
+        &SearchWindow::new(1.0, 20f64.to_radians()),
+        &cfg,
+    )
+    .unwrap();
+    assert!(
+        same.score > 0.9 && same.score > r.score + 0.4,
+        "{}",
+        same.score
+    );
+}
+
+#[test]
+fn a_corridor_is_uncertain_along_its_axis() {
+    // Two long parallel walls: x along the corridor is unconstrained except by the far ends.
+    let walls = vec![([-30.0, -1.0], [30.0, -1.0]), ([-30.0, 1.0], [30.0, 1.0])];
+    let p = Pose2::new(0.0, 0.0, 0.0);
+    let s = scan_room(&walls, &p, 181, PI, 10.0, 0.005, 1);
+    let reference =
+        ScanReference::from_scan(&s, &Pose2::identity(), &ScanMatcherConfig::default()).unwrap();
+    let q = scan_points(
+        &scan_room(&walls, &p, 181, PI, 10.0, 0.005, 2),
+        &Pose2::identity(),
+    );
+    let r = reference
+        .refine_points(&q, &Pose2::new(0.0, 0.05, 0.01))
+        .unwrap();
+    assert!(
+        r.pose.y.abs() < 0.01 && r.pose.theta.abs() < 0.005,
+        "{:?}",
+        r.pose
+    );
+    let info = r.information;
+    assert!(info[(1, 1)] > 100.0 * info[(0, 0)].max(1e-9), "{info}");
+}
+
+#[test]
+fn bad_inputs_are_refused() {
+    let cfg = ScanMatcherConfig::default();
+    assert_eq!(
+        ScanReference::new(&[], &cfg).unwrap_err(),
+        MatchError::EmptyReference
+    );
+    let bad = ScanMatcherConfig {
+        resolution_m: 0.0,
+        ..cfg
+    };
+    assert!(matches!(
+        ScanReference::new(&[[0.0, 0.0]], &bad),
+        Err(MatchError::InvalidConfig(_))
+    ));
+    let far = ScanReference::new(&[[0.0, 0.0], [1e6, 1e6]], &cfg).unwrap_err();
+    assert!(matches!(far, MatchError::ReferenceTooLarge { .. }));
+    let r = ScanReference::new(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], &cfg).unwrap();
+    let w = SearchWindow::new(0.5, 0.1);
+    assert_eq!(
+        r.match_points(&[], &Pose2::identity(), &w).unwrap_err(),
+        MatchError::EmptyQuery
+    );
+    let nan = Pose2 {
+        x: f64::NAN,
+        ..Pose2::identity()
+    };
+    assert_eq!(
+        r.match_points(&[[0.0, 0.0]], &nan, &w).unwrap_err(),
+        MatchError::InvalidGuess
+    );
+}
+
+/// FLASER scans and their corrected poses from a CARMEN log in tests/data (test-only reader).
+fn carmen_scans(name: &str) -> Vec<(Pose2, Scan)> {
+    use std::io::Read;
+    let path = format!("{}/tests/data/carmen/{name}", env!("CARGO_MANIFEST_DIR"));
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
+    let mut out = Vec::new();
+    let mut max_reading = 0f32;
+    let mut raw: Vec<(Pose2, Vec<f32>)> = Vec::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.first() != Some(&"FLASER") {
+            continue;
+        }
+        let n: usize = f[1].parse().unwrap();
+        let ranges: Vec<f32> = f[2..2 + n].iter().map(|v| v.parse().unwrap()).collect();
+        let p: Vec<f64> = f[2 + n..5 + n].iter().map(|v| v.parse().unwrap()).collect();
+        max_reading = ranges.iter().copied().fold(max_reading, f32::max);
+        raw.push((Pose2::new(p[0], p[1], p[2]), ranges));
+    }
+    for (pose, ranges) in raw {
+        let n = ranges.len();
+        let inc = if n >= 360 { PI / 360.0 } else { PI / 180.0 };
+        let ranges_m = ranges
+            .iter()
+            .map(|&r| (r > 0.05 && r < max_reading - 0.5).then_some(r))
+            .collect();
+        out.push((
+            pose,
+            Scan {
+                angle_min_rad: -PI / 2.0,
+                angle_increment_rad: inc,
+                range_min_m: 0.05,
+                range_max_m: max_reading,
+                ranges_m,
+            },
+        ));
+    }
+    out
+}
+
+#[test]
+fn converges_on_real_carmen_pairs_with_1m_20deg_odometry_error() {
+    let cfg = ScanMatcherConfig::default();
+    let window = SearchWindow::new(1.2, 25f64.to_radians());
+    let offsets = [
+        Pose2::new(0.7, 0.7, 20f64.to_radians()),
+        Pose2::new(-1.0, 0.0, -20f64.to_radians()),
+        Pose2::new(0.0, -1.0, 20f64.to_radians()),
+        Pose2::new(-0.7, 0.7, -20f64.to_radians()),
+    ];
+    for (log, stride) in [
+        ("intel-corrected.log.gz", 31),
+        ("csail-corrected.log.gz", 13),
+    ] {
+        let scans = carmen_scans(log);
+        let mut errs = Vec::new();
+        for (j, k) in (1..scans.len()).step_by(stride).enumerate() {
+            let (p0, s0) = &scans[k - 1];
+            let (p1, s1) = &scans[k];
+            let truth = p0.between(p1);
+            let guess = truth.compose(&offsets[j % offsets.len()]);
+            let r = match_scans(s0, s1, &Pose2::identity(), &guess, &window, &cfg).unwrap();
+            let (dt, dr) = errors(&r.pose, &truth);
+            if std::env::var("DIKSLAM_DEBUG").is_ok() {
+                eprintln!(
+                    "{log} {k}: {dt:.3} m {:.2} deg score {:.2}",
+                    dr.to_degrees(),
+                    r.score
+                );
+            }
+            errs.push((dt, dr.to_degrees()));
+        }
+        // The reference is itself a SLAM estimate, so "agrees" is 0.1 m / 2.5°.
+        let ok = errs.iter().filter(|e| e.0 < 0.1 && e.1 < 2.5).count();
+        let mut dts: Vec<f64> = errs.iter().map(|e| e.0).collect();
+        dts.sort_by(f64::total_cmp);
+        let median = dts[dts.len() / 2];
+        assert!(
+            ok as f64 >= 0.9 * errs.len() as f64 && median < 0.04,
+            "{log}: {ok}/{} within 0.1 m / 2.5°, median {median:.3} m",
+            errs.len()
+        );
+    }
+}
