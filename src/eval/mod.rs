@@ -1,6 +1,24 @@
 //! Evaluation: TUM trajectory files, time association, ATE and RPE (TUM- and evo-exact),
 //! change-detection and kidnap scoring, SVG plots.
 
+mod align;
+mod associate;
+mod ate;
+mod error;
+mod relation;
+mod rpe;
+mod stats;
 mod trajectory;
 
+pub use align::{Alignment, Similarity, fit, umeyama};
+pub use associate::{
+    AssociationMethod, AssociationOptions, Matched, associate, associate_evo, associate_tum,
+};
+pub use ate::{AteOptions, AteResult, ate, ate_matched};
+pub use error::EvalError;
+pub use relation::{Relation, rotation_angle};
+pub use rpe::{
+    DeltaUnit, PairSelection, RpeOptions, RpeResult, evo_pairs, rpe, rpe_all_deltas_mean,
+};
+pub use stats::ErrorStats;
 pub use trajectory::{MalformedLines, TimedPose, Trajectory, TrajectoryError};
