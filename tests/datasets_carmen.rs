@@ -1,8 +1,9 @@
 //! The bundled CARMEN logs: counts, time rule, gaps, and raw odometry as far from the
 //! reference as the data README says (a reader that leaks the reference scores centimetres).
 
+use dikslam::datasets::Dataset;
 use dikslam::datasets::carmen::{CarmenLog, TimeSource};
-use dikslam::geometry::Pose2;
+use dikslam::eval::{Alignment, AteOptions, ate};
 use std::path::PathBuf;
 
 fn log_path(name: &str) -> PathBuf {
@@ -22,36 +23,18 @@ const LOGS: [(&str, usize, usize, TimeSource, f64); 7] = [
     ("seattle", 241, 361, TimeSource::Timestamps, 2.7),
 ];
 
-/// Planar ATE RMSE after the least-squares rigid alignment of `est` onto `gt`.
-fn planar_ate(gt: &[(f64, Pose2)], est: &[(f64, Pose2)]) -> f64 {
-    let n = gt.len() as f64;
-    let mean = |v: &[(f64, Pose2)]| {
-        let (sx, sy) = v
-            .iter()
-            .fold((0.0, 0.0), |a, (_, p)| (a.0 + p.x, a.1 + p.y));
-        (sx / n, sy / n)
+/// ATE RMSE (m) of the raw odometry against the reference, SE(3)-aligned, as
+/// `dikslam eval ate gt.tum odom.tum --align se3` computes it.
+fn odometry_ate(log: &CarmenLog) -> f64 {
+    let gt = log.reference().unwrap().unwrap();
+    let odom = log.odometry().unwrap().unwrap();
+    let options = AteOptions {
+        alignment: Alignment::Se3,
+        ..AteOptions::default()
     };
-    let (gx, gy) = mean(gt);
-    let (ex, ey) = mean(est);
-    let (mut sxx, mut sxy) = (0.0, 0.0);
-    for ((_, q), (_, p)) in gt.iter().zip(est) {
-        let (px, py, qx, qy) = (p.x - ex, p.y - ey, q.x - gx, q.y - gy);
-        sxx += px * qx + py * qy;
-        sxy += px * qy - py * qx;
-    }
-    let theta = sxy.atan2(sxx);
-    let (s, c) = theta.sin_cos();
-    let sse: f64 = gt
-        .iter()
-        .zip(est)
-        .map(|((_, q), (_, p))| {
-            let (px, py) = (p.x - ex, p.y - ey);
-            let ax = c * px - s * py + gx - q.x;
-            let ay = s * px + c * py + gy - q.y;
-            ax * ax + ay * ay
-        })
-        .sum();
-    (sse / n).sqrt()
+    let result = ate(&gt, &odom, &options).unwrap();
+    assert_eq!(result.stats.pairs, log.len());
+    result.stats.rmse
 }
 
 #[test]
@@ -67,7 +50,7 @@ fn bundled_logs_match_the_data_readme() {
         assert_eq!(log.time_source(), time, "{name}: time rule");
         let gaps: &[usize] = if name == "seattle" { &[26] } else { &[] };
         assert_eq!(log.intervals_without_odometry(), gaps, "{name}: gaps");
-        let ate = planar_ate(&log.reference_poses(), &log.odometry_poses());
+        let ate = odometry_ate(&log);
         println!("{name}: raw odometry ATE {ate:.3} m (README {ate_m} m)");
         assert!(
             (ate - ate_m).abs() <= 0.25 * ate_m,
