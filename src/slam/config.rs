@@ -1,0 +1,380 @@
+//! The session configuration: sensors, seed, mode, and one switch (plus parameters) per stage.
+
+use crate::sensors::SensorConfig;
+use serde::{Deserialize, Serialize};
+
+/// What a session does with its map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SessionMode {
+    /// Build a new map (grid SLAM with MCL as the pose tracker).
+    #[default]
+    Mapping,
+    /// Localise in a stored reference map; the map is only updated for dynamic cells.
+    Localization,
+    /// Start mapping and relocalise into a stored map as soon as a verified match appears.
+    Auto,
+}
+
+/// §8 dynamic occupancy grid parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GridConfig {
+    pub resolution_m: f64,
+    /// Appear and vanish rates (1/s) of the two-state Markov chain of each cell.
+    pub appear_rate_per_s: f64,
+    pub vanish_rate_per_s: f64,
+    pub q_hit: f64,
+    pub q_miss: f64,
+    pub clamp_min: f64,
+    pub clamp_max: f64,
+    /// Beams longer than this only clear free space up to it and mark nothing.
+    pub max_insert_range_m: f64,
+}
+
+impl Default for GridConfig {
+    fn default() -> Self {
+        Self {
+            resolution_m: 0.05,
+            appear_rate_per_s: 0.02,
+            vanish_rate_per_s: 0.02,
+            q_hit: 0.7,
+            q_miss: 0.4,
+            clamp_min: 0.12,
+            clamp_max: 0.97,
+            max_insert_range_m: 30.0,
+        }
+    }
+}
+
+/// §9 Monte-Carlo localisation parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MclConfig {
+    pub particles: usize,
+    pub alpha_tt: f64,
+    pub alpha_tr: f64,
+    pub alpha_rr: f64,
+    pub alpha_rt: f64,
+    pub sigma_xy0_m: f64,
+    pub sigma_theta0_rad: f64,
+    pub z_hit: f64,
+    pub z_rand: f64,
+    pub sigma_hit_m: f64,
+    pub d_max_m: f64,
+    /// Likelihood temperature τ offsetting the correlation of neighbouring beams.
+    pub temperature: f64,
+    pub max_beams: usize,
+    /// Recompute the likelihood field every this many frames (or on large changes).
+    pub field_every_frames: usize,
+    /// Half-size of the likelihood-field window around the pose.
+    pub field_radius_m: f64,
+}
+
+impl Default for MclConfig {
+    fn default() -> Self {
+        Self {
+            particles: 500,
+            alpha_tt: 0.1,
+            alpha_tr: 0.02,
+            alpha_rr: 0.1,
+            alpha_rt: 0.1,
+            sigma_xy0_m: 0.005,
+            sigma_theta0_rad: 0.5f64.to_radians(),
+            z_hit: 0.9,
+            z_rand: 0.1,
+            sigma_hit_m: 0.1,
+            d_max_m: 2.0,
+            temperature: 0.3,
+            max_beams: 60,
+            field_every_frames: 5,
+            field_radius_m: 22.0,
+        }
+    }
+}
+
+/// §10 kidnap detection parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct KidnapConfig {
+    /// γ: a frame whose best particle's geometric-mean beam score is below this is a bad fit.
+    pub gamma: f64,
+    /// K_k: consecutive bad-fit frames that make a kidnap.
+    pub bad_frames: usize,
+    /// K_lost: consecutive frames without odometry that make a kidnap.
+    pub lost_frames: usize,
+}
+
+impl Default for KidnapConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.35,
+            bad_frames: 3,
+            lost_frames: 15,
+        }
+    }
+}
+
+/// Keyframes, place recognition, verification, loop closure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct KeyframeConfig {
+    pub min_translation_m: f64,
+    pub min_rotation_rad: f64,
+    /// Keyframes newer than this many are not loop-closure candidates.
+    pub loop_min_gap: usize,
+    /// Minimum verification fit score (fraction of beams explained) for a closure or relocalisation.
+    pub verify_min_score: f64,
+    /// Signature absolute similarity a camera candidate needs (§11 τ_abs).
+    pub signature_min_sim: f64,
+    /// §11 distinctiveness ratio Dis(b2)/Dis(b1).
+    pub distinctiveness: f64,
+}
+
+impl Default for KeyframeConfig {
+    fn default() -> Self {
+        Self {
+            min_translation_m: 0.5,
+            min_rotation_rad: 15f64.to_radians(),
+            loop_min_gap: 30,
+            verify_min_score: 0.6,
+            signature_min_sim: 850.0,
+            distinctiveness: 1.15,
+        }
+    }
+}
+
+/// The switches: the `baseline-mcl` preset turns all of these off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StageSwitches {
+    /// §3/§4 illumination filters on the RGB image before the signature.
+    pub filters: bool,
+    /// §8 state transitions of the grid cells (off: a static binary Bayes grid).
+    pub dynamic_cells: bool,
+    /// §10/§11 kidnap detection and relocalisation.
+    pub kidnap_recovery: bool,
+    /// §12 loop closure into the pose graph.
+    pub loop_closure: bool,
+    /// Scan-to-map refinement of the MCL estimate.
+    pub scan_refinement: bool,
+}
+
+impl Default for StageSwitches {
+    fn default() -> Self {
+        Self {
+            filters: true,
+            dynamic_cells: true,
+            kidnap_recovery: true,
+            loop_closure: true,
+            scan_refinement: true,
+        }
+    }
+}
+
+/// How a session is set up: its sensors, the seed of everything random, and every stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SessionConfig {
+    pub sensors: SensorConfig,
+    pub seed: u64,
+    pub mode: SessionMode,
+    pub stages: StageSwitches,
+    pub grid: GridConfig,
+    pub mcl: MclConfig,
+    pub kidnap: KidnapConfig,
+    pub keyframes: KeyframeConfig,
+}
+
+impl Default for SessionConfig {
+    fn default() -> Self {
+        Self {
+            sensors: SensorConfig::default(),
+            seed: 1,
+            mode: SessionMode::Mapping,
+            stages: StageSwitches::default(),
+            grid: GridConfig::default(),
+            mcl: MclConfig::default(),
+            kidnap: KidnapConfig::default(),
+            keyframes: KeyframeConfig::default(),
+        }
+    }
+}
+
+/// A configuration value that makes no sense, with the field it is about.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct ConfigError {
+    pub field: String,
+    pub reason: String,
+}
+
+fn bad(field: &str, reason: &str) -> ConfigError {
+    ConfigError {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, "must be a positive number"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, "must be a non-negative number"))
+    }
+}
+
+fn probability(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 && v < 1.0 {
+        Ok(())
+    } else {
+        Err(bad(field, "must lie strictly between 0 and 1"))
+    }
+}
+
+impl SessionConfig {
+    /// A named preset: `dik` (every stage on) or `baseline-mcl` (the thesis' original
+    /// Monte-Carlo: no filters, no dynamic cells, no kidnap recovery, no loop closure).
+    pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "dik" => Ok(Self::default()),
+            "baseline-mcl" => Ok(Self {
+                stages: StageSwitches {
+                    filters: false,
+                    dynamic_cells: false,
+                    kidnap_recovery: false,
+                    loop_closure: false,
+                    scan_refinement: false,
+                },
+                ..Self::default()
+            }),
+            other => Err(bad(
+                "preset",
+                &format!("unknown preset {other:?}, expected \"dik\" or \"baseline-mcl\""),
+            )),
+        }
+    }
+
+    /// Checks every value once, so the engine can trust them.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.sensors.validate().map_err(|e| ConfigError {
+            field: e.field().to_string(),
+            reason: e.to_string(),
+        })?;
+        let g = &self.grid;
+        positive("grid.resolution_m", g.resolution_m)?;
+        if g.resolution_m < 0.005 || g.resolution_m > 1.0 {
+            return Err(bad("grid.resolution_m", "must lie in [0.005, 1] m"));
+        }
+        non_negative("grid.appear_rate_per_s", g.appear_rate_per_s)?;
+        non_negative("grid.vanish_rate_per_s", g.vanish_rate_per_s)?;
+        probability("grid.q_hit", g.q_hit)?;
+        probability("grid.q_miss", g.q_miss)?;
+        if g.q_hit <= 0.5 || g.q_miss >= 0.5 {
+            return Err(bad(
+                "grid.q_hit",
+                "q_hit must be above 0.5 and q_miss below 0.5",
+            ));
+        }
+        probability("grid.clamp_min", g.clamp_min)?;
+        probability("grid.clamp_max", g.clamp_max)?;
+        if g.clamp_min >= 0.5 || g.clamp_max <= 0.5 {
+            return Err(bad(
+                "grid.clamp_min",
+                "clamp_min must be below 0.5 and clamp_max above",
+            ));
+        }
+        positive("grid.max_insert_range_m", g.max_insert_range_m)?;
+        let m = &self.mcl;
+        if m.particles == 0 || m.particles > 100_000 {
+            return Err(bad("mcl.particles", "must lie in 1..=100000"));
+        }
+        for (f, v) in [
+            ("mcl.alpha_tt", m.alpha_tt),
+            ("mcl.alpha_tr", m.alpha_tr),
+            ("mcl.alpha_rr", m.alpha_rr),
+            ("mcl.alpha_rt", m.alpha_rt),
+            ("mcl.sigma_xy0_m", m.sigma_xy0_m),
+            ("mcl.sigma_theta0_rad", m.sigma_theta0_rad),
+        ] {
+            non_negative(f, v)?;
+        }
+        probability("mcl.z_hit", m.z_hit)?;
+        probability("mcl.z_rand", m.z_rand)?;
+        positive("mcl.sigma_hit_m", m.sigma_hit_m)?;
+        positive("mcl.d_max_m", m.d_max_m)?;
+        positive("mcl.temperature", m.temperature)?;
+        positive("mcl.field_radius_m", m.field_radius_m)?;
+        if m.field_radius_m > 200.0 {
+            return Err(bad("mcl.field_radius_m", "must be at most 200 m"));
+        }
+        if m.max_beams == 0 {
+            return Err(bad("mcl.max_beams", "must be at least 1"));
+        }
+        if m.field_every_frames == 0 {
+            return Err(bad("mcl.field_every_frames", "must be at least 1"));
+        }
+        let k = &self.kidnap;
+        probability("kidnap.gamma", k.gamma)?;
+        if k.bad_frames == 0 || k.lost_frames == 0 {
+            return Err(bad("kidnap.bad_frames", "frame counts must be at least 1"));
+        }
+        let kf = &self.keyframes;
+        positive("keyframes.min_translation_m", kf.min_translation_m)?;
+        positive("keyframes.min_rotation_rad", kf.min_rotation_rad)?;
+        probability("keyframes.verify_min_score", kf.verify_min_score)?;
+        if !(kf.signature_min_sim.is_finite() && (0.0..=1000.0).contains(&kf.signature_min_sim)) {
+            return Err(bad("keyframes.signature_min_sim", "must lie in [0, 1000]"));
+        }
+        if !(kf.distinctiveness.is_finite() && kf.distinctiveness >= 1.0) {
+            return Err(bad("keyframes.distinctiveness", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_baseline_turns_stages_off() {
+        let dik = SessionConfig::preset("dik").unwrap();
+        dik.validate().unwrap();
+        let base = SessionConfig::preset("baseline-mcl").unwrap();
+        base.validate().unwrap();
+        assert!(dik.stages.loop_closure && dik.stages.dynamic_cells);
+        assert!(!base.stages.loop_closure && !base.stages.kidnap_recovery);
+        assert!(!base.stages.filters && !base.stages.dynamic_cells);
+        assert_eq!(SessionConfig::preset("nope").unwrap_err().field, "preset");
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let mut c = SessionConfig::default();
+        c.mcl.particles = 0;
+        assert_eq!(c.validate().unwrap_err().field, "mcl.particles");
+        let mut c = SessionConfig::default();
+        c.grid.resolution_m = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "grid.resolution_m");
+    }
+
+    #[test]
+    fn partial_json_fills_defaults() {
+        let c: SessionConfig =
+            serde_json::from_str(r#"{"seed": 7, "mode": "auto", "mcl": {"particles": 50}}"#)
+                .unwrap();
+        assert_eq!(c.seed, 7);
+        assert_eq!(c.mode, SessionMode::Auto);
+        assert_eq!(c.mcl.particles, 50);
+        assert_eq!(c.mcl.z_hit, 0.9);
+    }
+}

@@ -1,0 +1,437 @@
+//! §8 occupancy grid with dynamic cells: per-cell binary Bayes filter in log-odds with a
+//! continuous-time two-state Markov transition applied lazily, stored in 64×64-cell chunks so
+//! the map grows without bound.
+
+use super::config::GridConfig;
+use crate::geometry::Pose2;
+use crate::sensors::Scan;
+use std::collections::HashMap;
+
+/// Cells per chunk side.
+pub const CHUNK: i32 = 64;
+
+/// The discrete state of a cell (§8: occupied above 0.65, free below 0.35).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CellState {
+    Unknown,
+    Free,
+    Occupied,
+}
+
+/// `ln(p / (1 − p))`.
+pub fn logit(p: f64) -> f64 {
+    (p / (1.0 - p)).ln()
+}
+
+/// The inverse of [`logit`].
+pub fn sigmoid(l: f64) -> f64 {
+    1.0 / (1.0 + (-l).exp())
+}
+
+/// One discrete transition step: π⁺ = (1 − p_v)·π + p_a·(1 − π).
+pub fn predict_step(pi: f64, p_appear: f64, p_vanish: f64) -> f64 {
+    (1.0 - p_vanish) * pi + p_appear * (1.0 - pi)
+}
+
+/// The continuous-time transition over `dt_s`: π_∞ + (π − π_∞)·exp(−(r_a + r_v)·Δt).
+pub fn predict_continuous(pi: f64, appear_rate: f64, vanish_rate: f64, dt_s: f64) -> f64 {
+    let total = appear_rate + vanish_rate;
+    if total <= 0.0 || dt_s <= 0.0 {
+        return pi;
+    }
+    let pi_inf = appear_rate / total;
+    pi_inf + (pi - pi_inf) * (-total * dt_s).exp()
+}
+
+/// The §8 correction in log-odds: L = logit(q) − logit(p0) + logit(π⁺), with p0 = 0.5.
+pub fn correct(pi_prior: f64, q: f64) -> f64 {
+    logit(q) + logit(pi_prior)
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    log_odds: f32,
+    /// Seconds since the grid's epoch of the last update; negative = never observed.
+    t_last: f32,
+    /// Consecutive observations whose resulting state equals the current one.
+    streak: u16,
+    /// Scan counter of the last update, so a cell is updated at most once per scan.
+    scan_id: u32,
+}
+
+const NEVER: Cell = Cell {
+    log_odds: 0.0,
+    t_last: -1.0,
+    streak: 0,
+    scan_id: 0,
+};
+
+#[derive(Debug, Clone)]
+struct Chunk {
+    cells: Vec<Cell>,
+}
+
+impl Chunk {
+    fn new() -> Self {
+        Self {
+            cells: vec![NEVER; (CHUNK * CHUNK) as usize],
+        }
+    }
+}
+
+/// Integer cell coordinates in the grid (x to the east, y to the north, 0 at the map origin).
+pub type CellIndex = (i32, i32);
+
+/// The whole grid. The world origin (0, 0) is the corner of cell (0, 0).
+#[derive(Debug, Clone)]
+pub struct DynamicGrid {
+    config: GridConfig,
+    dynamic: bool,
+    chunks: HashMap<(i32, i32), Chunk>,
+    epoch_s: Option<f64>,
+    scan_counter: u32,
+    /// Cells whose state changed in the last update, for deciding when to rebuild fields.
+    changed_last_update: usize,
+}
+
+fn split(c: CellIndex) -> ((i32, i32), usize) {
+    let (cx, cy) = (c.0.div_euclid(CHUNK), c.1.div_euclid(CHUNK));
+    let (lx, ly) = (c.0.rem_euclid(CHUNK), c.1.rem_euclid(CHUNK));
+    ((cx, cy), (ly * CHUNK + lx) as usize)
+}
+
+impl DynamicGrid {
+    /// An empty grid. With `dynamic` off the cells never transition (a static Bayes grid).
+    pub fn new(config: GridConfig, dynamic: bool) -> Self {
+        Self {
+            config,
+            dynamic,
+            chunks: HashMap::new(),
+            epoch_s: None,
+            scan_counter: 0,
+            changed_last_update: 0,
+        }
+    }
+
+    /// Cell size in metres.
+    pub fn resolution_m(&self) -> f64 {
+        self.config.resolution_m
+    }
+
+    /// The cell that contains world point (x, y).
+    pub fn cell_of(&self, x: f64, y: f64) -> CellIndex {
+        let r = self.config.resolution_m;
+        ((x / r).floor() as i32, (y / r).floor() as i32)
+    }
+
+    /// World coordinates of a cell's centre.
+    pub fn cell_centre(&self, c: CellIndex) -> (f64, f64) {
+        let r = self.config.resolution_m;
+        ((f64::from(c.0) + 0.5) * r, (f64::from(c.1) + 0.5) * r)
+    }
+
+    /// Occupancy probability of a cell as last observed (0.5 if never observed).
+    pub fn probability(&self, c: CellIndex) -> f64 {
+        let (k, i) = split(c);
+        self.chunks
+            .get(&k)
+            .map_or(0.5, |ch| sigmoid(f64::from(ch.cells[i].log_odds)))
+    }
+
+    /// Whether the cell was ever observed.
+    pub fn observed(&self, c: CellIndex) -> bool {
+        let (k, i) = split(c);
+        self.chunks
+            .get(&k)
+            .is_some_and(|ch| ch.cells[i].t_last >= 0.0)
+    }
+
+    /// The discrete state of a cell as last observed.
+    pub fn state(&self, c: CellIndex) -> CellState {
+        let (k, i) = split(c);
+        match self.chunks.get(&k) {
+            Some(ch) if ch.cells[i].t_last >= 0.0 => state_of(ch.cells[i].log_odds),
+            _ => CellState::Unknown,
+        }
+    }
+
+    /// How many consecutive observations the current state of the cell has held.
+    pub fn streak(&self, c: CellIndex) -> u16 {
+        let (k, i) = split(c);
+        self.chunks.get(&k).map_or(0, |ch| ch.cells[i].streak)
+    }
+
+    /// Inclusive cell bounds of everything stored, or `None` for an empty grid.
+    pub fn bounds(&self) -> Option<(CellIndex, CellIndex)> {
+        let mut it = self.chunks.keys();
+        let first = it.next()?;
+        let (mut lo, mut hi) = (*first, *first);
+        for k in it {
+            lo = (lo.0.min(k.0), lo.1.min(k.1));
+            hi = (hi.0.max(k.0), hi.1.max(k.1));
+        }
+        Some((
+            (lo.0 * CHUNK, lo.1 * CHUNK),
+            (hi.0 * CHUNK + CHUNK - 1, hi.1 * CHUNK + CHUNK - 1),
+        ))
+    }
+
+    /// Number of allocated chunks.
+    pub fn chunk_count(&self) -> usize {
+        self.chunks.len()
+    }
+
+    /// Cells that changed state in the last scan insertion.
+    pub fn changed_last_update(&self) -> usize {
+        self.changed_last_update
+    }
+
+    /// Forgets everything (used before re-rendering from keyframes).
+    pub fn clear(&mut self) {
+        self.chunks.clear();
+        self.scan_counter = 0;
+    }
+
+    /// Calls `f` for every observed cell with its state.
+    pub fn for_each_observed(&self, mut f: impl FnMut(CellIndex, CellState, f64)) {
+        for (k, ch) in &self.chunks {
+            for (i, cell) in ch.cells.iter().enumerate() {
+                if cell.t_last >= 0.0 {
+                    let lx = i as i32 % CHUNK;
+                    let ly = i as i32 / CHUNK;
+                    f(
+                        (k.0 * CHUNK + lx, k.1 * CHUNK + ly),
+                        state_of(cell.log_odds),
+                        sigmoid(f64::from(cell.log_odds)),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Applies one observation (`hit` or miss) at time `stamp_s` to a cell, unless the cell was
+    /// already updated by the current scan. Returns whether the state changed.
+    fn observe(&mut self, c: CellIndex, hit: bool, stamp_s: f64) -> bool {
+        let epoch = *self.epoch_s.get_or_insert(stamp_s);
+        let t = (stamp_s - epoch) as f32;
+        let (k, i) = split(c);
+        let cfg = self.config;
+        let dynamic = self.dynamic;
+        let scan_id = self.scan_counter;
+        let cell = &mut self.chunks.entry(k).or_insert_with(Chunk::new).cells[i];
+        if cell.scan_id == scan_id && cell.t_last >= 0.0 {
+            return false;
+        }
+        let before = if cell.t_last >= 0.0 {
+            state_of(cell.log_odds)
+        } else {
+            CellState::Unknown
+        };
+        let mut pi = sigmoid(f64::from(cell.log_odds));
+        if dynamic && cell.t_last >= 0.0 {
+            pi = predict_continuous(
+                pi,
+                cfg.appear_rate_per_s,
+                cfg.vanish_rate_per_s,
+                f64::from(t - cell.t_last),
+            );
+        }
+        let q = if hit { cfg.q_hit } else { cfg.q_miss };
+        let l = correct(pi, q).clamp(logit(cfg.clamp_min), logit(cfg.clamp_max));
+        cell.log_odds = l as f32;
+        cell.t_last = t.max(0.0);
+        cell.scan_id = scan_id;
+        let after = state_of(cell.log_odds);
+        if after == before {
+            cell.streak = cell.streak.saturating_add(1);
+        } else {
+            cell.streak = 1;
+        }
+        after != before
+    }
+
+    /// Inserts a scan taken from sensor pose `sensor` (in the map frame): misses along each
+    /// ray (Bresenham), a hit at each real return's endpoint; each cell at most once per scan,
+    /// a hit beating a miss. `clear_ranges_m` (per beam) gives "no return" beams a free-space
+    /// range (§6). Returns the number of cells whose state changed.
+    pub fn insert_scan(
+        &mut self,
+        sensor: &Pose2,
+        scan: &Scan,
+        clear_ranges_m: Option<&[Option<f32>]>,
+        stamp_s: f64,
+    ) -> usize {
+        self.scan_counter = self.scan_counter.wrapping_add(1).max(1);
+        let max_r = self.config.max_insert_range_m;
+        let origin = self.cell_of(sensor.x, sensor.y);
+        let mut rays: Vec<(CellIndex, bool)> = Vec::with_capacity(scan.len());
+        for (i, r) in scan.ranges_m.iter().enumerate() {
+            let bearing = sensor.theta + scan.bearing(i);
+            let (range, hit) = match r {
+                Some(r) if f64::from(*r) <= max_r => (f64::from(*r), true),
+                Some(_) => (max_r, false),
+                None => match clear_ranges_m.and_then(|c| c.get(i).copied().flatten()) {
+                    Some(c) => (f64::from(c).min(max_r), false),
+                    None => continue,
+                },
+            };
+            let end = self.cell_of(
+                sensor.x + range * bearing.cos(),
+                sensor.y + range * bearing.sin(),
+            );
+            rays.push((end, hit));
+        }
+        let mut changed = 0;
+        for &(end, hit) in &rays {
+            if hit && self.observe(end, true, stamp_s) {
+                changed += 1;
+            }
+        }
+        for &(end, hit) in &rays {
+            let mut cells = Vec::new();
+            bresenham(origin, end, &mut cells);
+            let n = cells.len();
+            for (j, c) in cells.into_iter().enumerate() {
+                if hit && j + 1 == n {
+                    continue;
+                }
+                if self.observe(c, false, stamp_s) {
+                    changed += 1;
+                }
+            }
+        }
+        self.changed_last_update = changed;
+        changed
+    }
+}
+
+fn state_of(log_odds: f32) -> CellState {
+    let p = sigmoid(f64::from(log_odds));
+    if p > 0.65 {
+        CellState::Occupied
+    } else if p < 0.35 {
+        CellState::Free
+    } else {
+        CellState::Unknown
+    }
+}
+
+/// The cells on the line from `a` to `b`, both included.
+pub fn bresenham(a: CellIndex, b: CellIndex, out: &mut Vec<CellIndex>) {
+    let (mut x, mut y) = a;
+    let dx = (b.0 - a.0).abs();
+    let dy = -(b.1 - a.1).abs();
+    let sx = if a.0 < b.0 { 1 } else { -1 };
+    let sy = if a.1 < b.1 { 1 } else { -1 };
+    let mut err = dx + dy;
+    loop {
+        out.push((x, y));
+        if x == b.0 && y == b.1 {
+            break;
+        }
+        let e2 = 2 * err;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn worked_example_of_section_8() {
+        let prior = predict_step(0.9, 0.01, 0.01);
+        assert!((prior - 0.892).abs() < 1e-12);
+        let miss = correct(prior, 0.3);
+        assert!((miss - 1.26404).abs() < 1e-5);
+        assert!((sigmoid(miss) - 0.77972).abs() < 1e-5);
+        let hit = sigmoid(correct(prior, 0.7));
+        assert!((hit - 0.95067).abs() < 1e-5);
+        let mut pi = 0.9;
+        for _ in 0..10 {
+            pi = predict_step(pi, 0.01, 0.01);
+        }
+        let lazy = 0.5 + 0.98f64.powi(10) * 0.4;
+        assert!((lazy - 0.82683).abs() < 1e-5);
+        assert!((pi - lazy).abs() < 1e-12);
+    }
+
+    #[test]
+    fn continuous_transition_tends_to_the_stationary_value() {
+        let p = predict_continuous(0.9, 0.02, 0.02, 1e6);
+        assert!((p - 0.5).abs() < 1e-9);
+        assert_eq!(predict_continuous(0.9, 0.02, 0.02, 0.0), 0.9);
+        let lam = (-0.04f64).exp();
+        assert!((predict_continuous(0.9, 0.02, 0.02, 10.0) - (0.5 + 0.4 * lam.powi(10))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clamp_bounds_are_the_spec_values() {
+        assert!((logit(0.12) + 1.99243).abs() < 1e-4);
+        assert!((logit(0.97) - 3.47610).abs() < 1e-4);
+    }
+
+    fn wall_scan() -> Scan {
+        // 11 beams straight ahead-ish, hitting a wall 2 m away.
+        let ranges: Vec<f32> = (0..11)
+            .map(|i| {
+                let b = -0.25 + 0.05 * f64::from(i);
+                (2.0 / b.cos()) as f32
+            })
+            .collect();
+        Scan::new(-0.25, 0.25, 0.05, 0.1, 10.0, &ranges).unwrap()
+    }
+
+    #[test]
+    fn a_scan_marks_its_endpoints_and_clears_the_ray() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        let p = Pose2::new(0.0, 0.0, 0.0);
+        for k in 0..3 {
+            g.insert_scan(&p, &wall_scan(), None, f64::from(k));
+        }
+        assert_eq!(g.state(g.cell_of(2.01, 0.0)), CellState::Occupied);
+        assert_eq!(g.state(g.cell_of(1.0, 0.0)), CellState::Free);
+        assert_eq!(g.state(g.cell_of(-1.0, 0.0)), CellState::Unknown);
+        assert!(g.streak(g.cell_of(1.0, 0.0)) >= 2);
+    }
+
+    #[test]
+    fn a_removed_wall_flips_to_free_within_nine_observations() {
+        let mut g = DynamicGrid::new(GridConfig::default(), false);
+        let p = Pose2::new(0.0, 0.0, 0.0);
+        for k in 0..20 {
+            g.insert_scan(&p, &wall_scan(), None, f64::from(k));
+        }
+        let wall = g.cell_of(2.01, 0.0);
+        assert_eq!(g.state(wall), CellState::Occupied);
+        let far: Vec<f32> = vec![5.0; 11];
+        let far = Scan::new(-0.25, 0.25, 0.05, 0.1, 10.0, &far).unwrap();
+        let mut flips = None;
+        for k in 0..12 {
+            g.insert_scan(&p, &far, None, 20.0 + f64::from(k));
+            if flips.is_none() && g.state(wall) == CellState::Free {
+                flips = Some(k + 1);
+            }
+        }
+        let n = flips.unwrap();
+        assert!((3..=9).contains(&n), "{n}");
+    }
+
+    #[test]
+    fn chunks_grow_in_every_direction() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        for (x, y) in [(-10.0, -10.0), (10.0, 10.0), (-10.0, 10.0)] {
+            g.insert_scan(&Pose2::new(x, y, 0.0), &wall_scan(), None, 0.0);
+        }
+        let (lo, hi) = g.bounds().unwrap();
+        assert!(lo.0 < -190 && hi.1 > 190);
+        assert!(g.chunk_count() >= 3);
+    }
+}

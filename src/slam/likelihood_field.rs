@@ -1,0 +1,231 @@
+//! §9.3 likelihood field: the exact Felzenszwalb–Huttenlocher Euclidean distance transform of
+//! the occupied cells over a window around the pose, turned into per-cell beam log-scores.
+
+use super::dynamic_grid::{CellIndex, CellState, DynamicGrid};
+
+/// Beam-score model: q = z_hit·exp(−d²/(2σ²)) + z_rand, d capped at d_max.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeamModel {
+    pub z_hit: f64,
+    pub z_rand: f64,
+    pub sigma_hit_m: f64,
+    pub d_max_m: f64,
+}
+
+impl BeamModel {
+    /// The score q of a beam whose endpoint lies `d_m` from the nearest obstacle.
+    pub fn score(&self, d_m: f64) -> f64 {
+        let d = d_m.min(self.d_max_m);
+        self.z_hit * (-d * d / (2.0 * self.sigma_hit_m * self.sigma_hit_m)).exp() + self.z_rand
+    }
+}
+
+/// 1-D squared distance transform of `f` (0 at sites, a large value elsewhere) into `out`.
+fn edt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..n {
+        let fq = f[q] + (q * q) as f64;
+        let mut s;
+        loop {
+            let p = v[k];
+            s = (fq - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+            if s <= z[k] && k > 0 {
+                k -= 1;
+            } else {
+                break;
+            }
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, o) in out.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        let d = q as f64 - p as f64;
+        *o = d * d + f[p];
+    }
+}
+
+/// Exact squared Euclidean distance (in cells²) to the nearest `true` of a `w`×`h` mask.
+pub fn squared_edt(mask: &[bool], w: usize, h: usize) -> Vec<f64> {
+    const FAR: f64 = 1e12;
+    let mut grid: Vec<f64> = mask.iter().map(|&m| if m { 0.0 } else { FAR }).collect();
+    let n = w.max(h);
+    let mut f = vec![0.0; n];
+    let mut out = vec![0.0; n];
+    let mut v = vec![0usize; n];
+    let mut z = vec![0.0; n + 1];
+    for x in 0..w {
+        for y in 0..h {
+            f[y] = grid[y * w + x];
+        }
+        edt_1d(&f[..h], &mut out[..h], &mut v, &mut z);
+        for y in 0..h {
+            grid[y * w + x] = out[y];
+        }
+    }
+    for y in 0..h {
+        f[..w].copy_from_slice(&grid[y * w..y * w + w]);
+        edt_1d(&f[..w], &mut out[..w], &mut v, &mut z);
+        grid[y * w..y * w + w].copy_from_slice(&out[..w]);
+    }
+    grid
+}
+
+/// Distances and beam log-scores over a window of the grid.
+#[derive(Debug, Clone)]
+pub struct LikelihoodField {
+    origin: CellIndex,
+    width: usize,
+    height: usize,
+    resolution_m: f64,
+    model: BeamModel,
+    distance_m: Vec<f32>,
+    log_score: Vec<f32>,
+    occupied_cells: usize,
+    far_log_score: f32,
+}
+
+impl LikelihoodField {
+    /// Builds the field over the square window of half-size `radius_m` around (cx, cy).
+    pub fn build(grid: &DynamicGrid, cx: f64, cy: f64, radius_m: f64, model: BeamModel) -> Self {
+        let res = grid.resolution_m();
+        let lo = grid.cell_of(cx - radius_m, cy - radius_m);
+        let hi = grid.cell_of(cx + radius_m, cy + radius_m);
+        let width = (hi.0 - lo.0 + 1).max(1) as usize;
+        let height = (hi.1 - lo.1 + 1).max(1) as usize;
+        let mut mask = vec![false; width * height];
+        let mut occupied_cells = 0;
+        for y in 0..height {
+            for x in 0..width {
+                let c = (lo.0 + x as i32, lo.1 + y as i32);
+                if grid.state(c) == CellState::Occupied {
+                    mask[y * width + x] = true;
+                    occupied_cells += 1;
+                }
+            }
+        }
+        Self::from_mask(&mask, width, height, lo, res, model, occupied_cells)
+    }
+
+    fn from_mask(
+        mask: &[bool],
+        width: usize,
+        height: usize,
+        origin: CellIndex,
+        resolution_m: f64,
+        model: BeamModel,
+        occupied_cells: usize,
+    ) -> Self {
+        let sq = squared_edt(mask, width, height);
+        let mut distance_m = Vec::with_capacity(sq.len());
+        let mut log_score = Vec::with_capacity(sq.len());
+        for d2 in sq {
+            let d = (d2.sqrt() * resolution_m).min(model.d_max_m);
+            distance_m.push(d as f32);
+            log_score.push(model.score(d).ln() as f32);
+        }
+        Self {
+            origin,
+            width,
+            height,
+            resolution_m,
+            model,
+            distance_m,
+            log_score,
+            occupied_cells,
+            far_log_score: model.score(model.d_max_m).ln() as f32,
+        }
+    }
+
+    /// Occupied cells inside the window (§9.3 start-up rule: weighting needs ≥ 50).
+    pub fn occupied_cells(&self) -> usize {
+        self.occupied_cells
+    }
+
+    /// The beam model the field was built with.
+    pub fn model(&self) -> &BeamModel {
+        &self.model
+    }
+
+    #[inline]
+    fn index(&self, x: f64, y: f64) -> Option<usize> {
+        let cx = (x / self.resolution_m).floor() as i64 - i64::from(self.origin.0);
+        let cy = (y / self.resolution_m).floor() as i64 - i64::from(self.origin.1);
+        if cx < 0 || cy < 0 || cx >= self.width as i64 || cy >= self.height as i64 {
+            None
+        } else {
+            Some(cy as usize * self.width + cx as usize)
+        }
+    }
+
+    /// Distance from world point (x, y) to the nearest occupied cell, d_max outside the window.
+    pub fn distance_m(&self, x: f64, y: f64) -> f64 {
+        self.index(x, y)
+            .map_or(self.model.d_max_m, |i| f64::from(self.distance_m[i]))
+    }
+
+    /// ln q of a beam ending at world point (x, y).
+    #[inline]
+    pub fn log_score(&self, x: f64, y: f64) -> f32 {
+        self.index(x, y)
+            .map_or(self.far_log_score, |i| self.log_score[i])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(mask: &[bool], w: usize, h: usize) -> Vec<f64> {
+        let mut out = vec![f64::INFINITY; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                for yy in 0..h {
+                    for xx in 0..w {
+                        if mask[yy * w + xx] {
+                            let d = ((x as f64 - xx as f64).powi(2) + (y as f64 - yy as f64).powi(2))
+                                as f64;
+                            out[y * w + x] = out[y * w + x].min(d);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn edt_matches_brute_force() {
+        let (w, h) = (13, 9);
+        let mut mask = vec![false; w * h];
+        for &(x, y) in &[(0, 0), (12, 8), (5, 4), (6, 4), (2, 7)] {
+            mask[y * w + x] = true;
+        }
+        assert_eq!(squared_edt(&mask, w, h), brute(&mask, w, h));
+    }
+
+    #[test]
+    fn beam_scores_of_the_kidnap_worked_numbers() {
+        let m = BeamModel {
+            z_hit: 0.9,
+            z_rand: 0.1,
+            sigma_hit_m: 0.1,
+            d_max_m: 2.0,
+        };
+        assert!((m.score(0.03) - 0.960).abs() < 1e-3);
+        assert!((m.score(0.4) - 0.100).abs() < 1e-3);
+    }
+}
