@@ -53,7 +53,11 @@ impl ReferenceSnapshot {
     }
 
     /// Changed cells of `grid` against this snapshot, each with its kind.
-    pub fn changed_cells(&self, grid: &DynamicGrid, min_streak: u16) -> Vec<(CellIndex, ChangeKind)> {
+    pub fn changed_cells(
+        &self,
+        grid: &DynamicGrid,
+        min_streak: u16,
+    ) -> Vec<(CellIndex, ChangeKind)> {
         let mut out: Vec<(CellIndex, ChangeKind)> = self
             .states
             .iter()

@@ -78,6 +78,9 @@ mod tests {
         for _ in 0..14 {
             assert_eq!(d.update(&cfg, Some(0.9), false), None);
         }
-        assert_eq!(d.update(&cfg, Some(0.9), false), Some(KidnapCause::OdometryLost));
+        assert_eq!(
+            d.update(&cfg, Some(0.9), false),
+            Some(KidnapCause::OdometryLost)
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! §9.3 likelihood field: the exact Felzenszwalb–Huttenlocher Euclidean distance transform of
 //! the occupied cells over a window around the pose, turned into per-cell beam log-scores.
 
-use super::dynamic_grid::{CellIndex, CellState, DynamicGrid};
+use super::dynamic_grid::{CellIndex, DynamicGrid};
 
 /// Beam-score model: q = z_hit·exp(−d²/(2σ²)) + z_rand, d capped at d_max.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,17 +106,7 @@ impl LikelihoodField {
         let hi = grid.cell_of(cx + radius_m, cy + radius_m);
         let width = (hi.0 - lo.0 + 1).max(1) as usize;
         let height = (hi.1 - lo.1 + 1).max(1) as usize;
-        let mut mask = vec![false; width * height];
-        let mut occupied_cells = 0;
-        for y in 0..height {
-            for x in 0..width {
-                let c = (lo.0 + x as i32, lo.1 + y as i32);
-                if grid.state(c) == CellState::Occupied {
-                    mask[y * width + x] = true;
-                    occupied_cells += 1;
-                }
-            }
-        }
+        let (mask, occupied_cells) = grid.occupied_mask(lo, width, height);
         Self::from_mask(&mask, width, height, lo, res, model, occupied_cells)
     }
 
@@ -196,7 +186,8 @@ mod tests {
                 for yy in 0..h {
                     for xx in 0..w {
                         if mask[yy * w + xx] {
-                            let d = ((x as f64 - xx as f64).powi(2) + (y as f64 - yy as f64).powi(2))
+                            let d = ((x as f64 - xx as f64).powi(2)
+                                + (y as f64 - yy as f64).powi(2))
                                 as f64;
                             out[y * w + x] = out[y * w + x].min(d);
                         }

@@ -36,7 +36,13 @@ pub fn likelihoods(s: &[f64]) -> (f64, Vec<f64>) {
     }
     let l = s
         .iter()
-        .map(|&x| if x >= mu + sigma { (x - sigma) / mu } else { 1.0 })
+        .map(|&x| {
+            if x >= mu + sigma {
+                (x - sigma) / mu
+            } else {
+                1.0
+            }
+        })
         .collect();
     (mu / sigma + 1.0, l)
 }
@@ -57,7 +63,11 @@ impl LoopFilter {
         let mut prior = vec![0.0; n];
         let prior_none = 0.9 * self.none + 0.1 * self.cands.iter().sum::<f64>();
         for (i, p) in prior.iter_mut().enumerate() {
-            let mut v = if n > 0 { 0.1 / n as f64 * self.none } else { 0.0 };
+            let mut v = if n > 0 {
+                0.1 / n as f64 * self.none
+            } else {
+                0.0
+            };
             let lo = i.saturating_sub(w as usize);
             let hi = (i + w as usize).min(n.saturating_sub(1));
             for j in lo..=hi {
@@ -77,14 +87,18 @@ impl LoopFilter {
         self.cands = cands;
     }
 
-    /// The best hypothesis if its posterior reaches `threshold`.
+    /// The best hypothesis if the posterior mass within ±w keyframes of it reaches `threshold`
+    /// (the banded transition spreads a persistent match over its neighbours, as in Angeli et al.).
     pub fn accepted(&self, threshold: f64) -> Option<usize> {
-        let (i, p) = self
+        let (i, _) = self
             .cands
             .iter()
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))?;
-        (*p >= threshold).then_some(i)
+        let lo = i.saturating_sub(2);
+        let hi = (i + 2).min(self.cands.len() - 1);
+        let mass: f64 = self.cands[lo..=hi].iter().sum();
+        (mass >= threshold).then_some(i)
     }
 
     /// After an accepted closure: all mass back on "no closure".
@@ -124,11 +138,14 @@ mod tests {
     #[test]
     fn persistent_evidence_closes_the_loop() {
         let mut f = LoopFilter::default();
-        let s = [0.1, 0.1, 0.2, 0.1, 0.9, 0.1];
-        for _ in 0..12 {
+        let mut s = [0.05; 20];
+        s[10] = 0.95;
+        f.update(&s);
+        assert_eq!(f.accepted(0.8), None);
+        for _ in 0..11 {
             f.update(&s);
         }
-        assert_eq!(f.accepted(0.8), Some(4));
+        assert_eq!(f.accepted(0.8), Some(10));
         f.reset();
         assert_eq!(f.accepted(0.8), None);
     }

@@ -193,11 +193,7 @@ impl ParticleFilter {
             let dy = d.y + normal(rng, sx);
             let dt = d.theta + normal(rng, st);
             let (s, co) = p.theta.sin_cos();
-            *p = Pose2::new(
-                p.x + co * dx - s * dy,
-                p.y + s * dx + co * dy,
-                p.theta + dt,
-            );
+            *p = Pose2::new(p.x + co * dx - s * dy, p.y + s * dx + co * dy, p.theta + dt);
         }
     }
 
@@ -258,7 +254,10 @@ impl ParticleFilter {
         self.poses
             .iter()
             .zip(self.weights())
-            .map(|(p, w)| Particle { pose: *p, weight: w })
+            .map(|(p, w)| Particle {
+                pose: *p,
+                weight: w,
+            })
             .collect()
     }
 
@@ -350,10 +349,10 @@ pub fn systematic_resample(weights: &[f64], n: usize, u: f64) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sensors::Scan;
     use crate::slam::config::GridConfig;
     use crate::slam::dynamic_grid::DynamicGrid;
     use crate::slam::likelihood_field::BeamModel;
-    use crate::sensors::Scan;
     use rand::SeedableRng;
 
     #[test]
@@ -365,17 +364,27 @@ mod tests {
         assert_eq!(idx.iter().filter(|&&i| i == 0).count(), 1);
     }
 
+    /// Range from the origin to the walls of the box [-5, 5] × [-1, 1] along bearing `b`.
+    fn box_range(b: f64) -> f32 {
+        let (s, c) = b.sin_cos();
+        let ty = if s.abs() > 1e-9 {
+            1.0 / s.abs()
+        } else {
+            f64::INFINITY
+        };
+        let tx = if c.abs() > 1e-9 {
+            4.99 / c.abs()
+        } else {
+            f64::INFINITY
+        };
+        ty.min(tx) as f32
+    }
+
     fn corridor() -> DynamicGrid {
-        // Two parallel walls at y = ±1 from x = -5 to 5, plus an end wall at x = 5.
         let mut g = DynamicGrid::new(GridConfig::default(), false);
-        let n = 361;
-        let ranges: Vec<f32> = (0..n)
+        let ranges: Vec<f32> = (0..361)
             .map(|i| {
-                let b = -std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 360.0;
-                let (s, c) = b.sin_cos();
-                let ty = if s.abs() > 1e-9 { 1.0 / s.abs() } else { f64::INFINITY };
-                let tx = if c > 1e-9 { 5.0 / c } else { f64::INFINITY };
-                ty.min(tx) as f32
+                box_range(-std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 360.0)
             })
             .collect();
         let scan = Scan::new(
@@ -404,14 +413,10 @@ mod tests {
         };
         let field = LikelihoodField::build(&g, 0.0, 0.0, 8.0, model);
         assert!(field.occupied_cells() > 50);
-        // The robot at the origin sees the walls; score candidate poses on a grid.
-        let pts: Vec<(f64, f32)> = (0..36)
+        let pts: Vec<(f64, f32)> = (0..60)
             .map(|i| {
-                let b = -std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 36.0 + 0.01;
-                let (s, c) = b.sin_cos();
-                let ty = 1.0 / s.abs().max(1e-9);
-                let tx = if c > 1e-9 { 5.0 / c } else { f64::INFINITY };
-                (b, ty.min(tx) as f32)
+                let b = -std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 60.0 + 0.01;
+                (b, box_range(b))
             })
             .collect();
         let beams = BeamSet::from_returns(&pts, 60, &Pose2::identity());
@@ -425,15 +430,25 @@ mod tests {
                 }
             }
         }
-        assert!(best.1.x.abs() <= 0.05 && best.1.y.abs() <= 0.05, "{:?}", best.1);
+        assert!(
+            best.1.x.abs() <= 0.05 && best.1.y.abs() <= 0.05,
+            "{:?}",
+            best.1
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut pf = ParticleFilter::new(MclConfig::default(), Pose2::new(0.2, 0.1, 0.0), 0.15, 0.02, &mut rng);
+        let mut pf = ParticleFilter::new(
+            MclConfig::default(),
+            Pose2::new(0.2, 0.1, 0.0),
+            0.15,
+            0.02,
+            &mut rng,
+        );
         for _ in 0..5 {
             pf.predict(Some(&Pose2::identity()), &mut rng);
             pf.correct(&field, &beams, &mut rng);
         }
         let e = pf.estimate();
-        assert!(e.y.abs() < 0.06 && e.x.abs() < 0.15, "{e:?}");
+        assert!(e.y.abs() < 0.06 && e.x.abs() < 0.1, "{e:?}");
     }
 
     #[test]
@@ -445,7 +460,10 @@ mod tests {
         };
         let mut pf = ParticleFilter::new(cfg, Pose2::identity(), 0.0, 0.0, &mut rng);
         pf.reseed(
-            &[(Pose2::new(0.0, 0.0, 0.0), 0.7), (Pose2::new(5.0, 0.0, 0.0), 0.3)],
+            &[
+                (Pose2::new(0.0, 0.0, 0.0), 0.7),
+                (Pose2::new(5.0, 0.0, 0.0), 0.3),
+            ],
             0.01,
             0.01,
             0.0,

@@ -1,11 +1,25 @@
 //! The SLAM engine: one `Session` per robot run, fed one `Frame` at a time.
 
+pub mod changes;
+pub mod config;
+pub mod dynamic_grid;
+pub mod keyframes;
+pub mod kidnap;
+pub mod likelihood_field;
+pub mod loop_filter;
+pub mod map_render;
+pub mod mcl;
 mod occupancy_map;
 mod pipeline;
 
+pub use changes::{ChangeKind, ChangeRegion};
+pub use config::{ConfigError, SessionConfig, SessionMode, StageSwitches};
+pub use keyframes::Keyframe;
+pub use kidnap::KidnapCause;
+pub use mcl::Particle;
 pub use occupancy_map::{
     FREE, ImageInterpretation, ImageMode, MapError, OCCUPIED, OccupancyMap, UNKNOWN,
 };
 pub use pipeline::{
-    Event, FrameResult, Session, SessionConfig, SlamError, StageTiming, TrackingStatus,
+    Event, FrameResult, ReferenceMap, Session, SlamError, StageTiming, TrackingStatus,
 };

@@ -1,36 +1,34 @@
 //! `Session::process(Frame) -> FrameResult`: the one entry point of the engine, used by the
 //! server, `dikslam run` and the tests alike.
 
+use super::changes::{ChangeRegion, ReferenceSnapshot, regions};
+use super::config::{ConfigError, SessionConfig, SessionMode};
+use super::dynamic_grid::DynamicGrid;
+use super::keyframes::{AnchoredTrajectory, Keyframe};
+use super::kidnap::{KidnapCause, KidnapDetector};
+use super::likelihood_field::{BeamModel, LikelihoodField};
+use super::map_render::{render_keyframes, to_occupancy_map};
+use super::mcl::{BeamSet, Particle, ParticleFilter};
+use super::occupancy_map::OccupancyMap;
 use crate::geometry::{Pose2, Pose3};
-use crate::sensors::{Frame, SensorConfig, SensorError};
+use crate::sensors::{Frame, Scan, SensorError};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 use thiserror::Error;
 
-/// How a session is set up: its sensors and the seed of everything random.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SessionConfig {
-    pub sensors: SensorConfig,
-    pub seed: u64,
-}
-
-impl Default for SessionConfig {
-    fn default() -> Self {
-        Self {
-            sensors: SensorConfig::default(),
-            seed: 1,
-        }
-    }
-}
-
-/// Why the engine refused a frame. A refused frame leaves the session unchanged.
+/// Why the engine refused a frame or a request. A refused frame leaves the session unchanged.
 #[derive(Debug, Error)]
 pub enum SlamError {
     #[error(transparent)]
     Sensor(#[from] SensorError),
     #[error("stamp: {got} is before the previous frame's {last}")]
     StampBackwards { got: f64, last: f64 },
-    #[error("config: {0}")]
-    Config(String),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("reference map {0:?}: {1}")]
+    ReferenceMap(String, String),
 }
 
 /// What the engine believes about its own pose.
@@ -50,9 +48,12 @@ pub enum TrackingStatus {
 pub enum Event {
     KidnapDetected {
         stamp: f64,
+        cause: KidnapCause,
     },
     Relocalised {
         stamp: f64,
+        /// The reference map the robot is now in; `None` for the session's own map.
+        map_id: Option<String>,
         pose: Pose2,
     },
     LoopClosed {
@@ -63,6 +64,8 @@ pub enum Event {
     ChangeDetected {
         stamp: f64,
         region_id: u64,
+        centroid_x_m: f64,
+        centroid_y_m: f64,
     },
 }
 
@@ -87,24 +90,138 @@ pub struct FrameResult {
     pub timings: Vec<StageTiming>,
 }
 
+/// A map to relocalise against: the grid snapshot and the keyframes it was built from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceMap {
+    pub map: OccupancyMap,
+    pub keyframes: Vec<Keyframe>,
+}
+
+struct StoredReference {
+    id: String,
+    map: ReferenceMap,
+}
+
+struct Timer {
+    start: Instant,
+    out: Vec<StageTiming>,
+}
+
+impl Timer {
+    fn new() -> Self {
+        Self {
+            start: Instant::now(),
+            out: Vec::new(),
+        }
+    }
+    fn lap(&mut self, stage: &str) {
+        let now = Instant::now();
+        self.out.push(StageTiming {
+            stage: stage.to_string(),
+            ms: (now - self.start).as_secs_f64() * 1e3,
+        });
+        self.start = now;
+    }
+}
+
 /// One robot run: the engine's whole state.
-#[derive(Debug)]
 pub struct Session {
     config: SessionConfig,
+    rng: ChaCha8Rng,
+    grid: DynamicGrid,
+    field: Option<LikelihoodField>,
+    field_centre: Pose2,
+    frames_since_field: usize,
+    filter: Option<ParticleFilter>,
     pose: Pose2,
+    status: TrackingStatus,
     last_stamp: Option<f64>,
     last_odometry: Option<Pose2>,
+    seen_odometry: bool,
+    kidnap: KidnapDetector,
+    kidnapped: bool,
+    client_kidnap_flag: bool,
+    keyframes: Vec<Keyframe>,
+    trajectory: AnchoredTrajectory,
+    events: Vec<Event>,
+    references: Vec<StoredReference>,
+    snapshot: Option<ReferenceSnapshot>,
+    frames: usize,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("frames", &self.frames)
+            .field("pose", &self.pose)
+            .field("status", &self.status)
+            .field("keyframes", &self.keyframes.len())
+            .finish()
+    }
+}
+
+fn validate_frame(frame: &Frame, last: Option<f64>) -> Result<(), SlamError> {
+    if !frame.stamp.is_finite() {
+        return Err(SensorError::invalid("stamp", "must be a finite number").into());
+    }
+    if let Some(last) = last
+        && frame.stamp < last
+    {
+        return Err(SlamError::StampBackwards {
+            got: frame.stamp,
+            last,
+        });
+    }
+    if let Some(o) = &frame.odometry
+        && !o.pose.is_finite()
+    {
+        return Err(SensorError::invalid("odometry", "must be finite").into());
+    }
+    if let Some(s) = &frame.scan {
+        if !(s.angle_min_rad.is_finite()
+            && s.angle_increment_rad.is_finite()
+            && s.angle_increment_rad > 0.0)
+        {
+            return Err(SensorError::invalid("scan", "needs a finite positive angle step").into());
+        }
+        if s.ranges_m
+            .iter()
+            .any(|r| r.is_some_and(|r| !(r.is_finite() && r >= 0.0)))
+        {
+            return Err(
+                SensorError::invalid("scan.ranges", "must be finite and non-negative").into(),
+            );
+        }
+    }
+    Ok(())
 }
 
 impl Session {
     /// Starts a session, refusing an invalid configuration.
     pub fn new(config: SessionConfig) -> Result<Self, SlamError> {
-        config.sensors.validate()?;
+        config.validate()?;
         Ok(Self {
-            config,
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            grid: DynamicGrid::new(config.grid, config.stages.dynamic_cells),
+            field: None,
+            field_centre: Pose2::identity(),
+            frames_since_field: 0,
+            filter: None,
             pose: Pose2::identity(),
+            status: TrackingStatus::Initialising,
             last_stamp: None,
             last_odometry: None,
+            seen_odometry: false,
+            kidnap: KidnapDetector::default(),
+            kidnapped: false,
+            client_kidnap_flag: false,
+            keyframes: Vec::new(),
+            trajectory: AnchoredTrajectory::default(),
+            events: Vec::new(),
+            references: Vec::new(),
+            snapshot: None,
+            frames: 0,
+            config,
         })
     }
 
@@ -113,30 +230,408 @@ impl Session {
         &self.config
     }
 
-    /// Processes one frame. Frames must come in time order.
+    /// The current base pose estimate in the map frame.
+    pub fn pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// The current tracking status.
+    pub fn status(&self) -> TrackingStatus {
+        self.status
+    }
+
+    /// Number of frames processed.
+    pub fn frame_count(&self) -> usize {
+        self.frames
+    }
+
+    /// The particles with their normalised weights (empty before the first frame).
+    pub fn particles(&self) -> Vec<Particle> {
+        self.filter
+            .as_ref()
+            .map_or_else(Vec::new, |f| f.particles())
+    }
+
+    /// The keyframes of the session's map, with their current (optimised) poses.
+    pub fn keyframes(&self) -> &[Keyframe] {
+        &self.keyframes
+    }
+
+    /// Every event so far, in order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Every processed frame's (stamp, base pose), re-expressed after loop closures.
+    pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
+        self.trajectory.poses(&self.keyframes)
+    }
+
+    /// The grid as a ROS-style occupancy map.
+    pub fn occupancy_map(&self) -> OccupancyMap {
+        to_occupancy_map(&self.grid)
+    }
+
+    /// The engine's dynamic grid (read only).
+    pub fn grid(&self) -> &DynamicGrid {
+        &self.grid
+    }
+
+    /// Freezes the current cell states as the reference for change detection (§8).
+    pub fn take_reference_snapshot(&mut self) {
+        self.snapshot = Some(ReferenceSnapshot::take(&self.grid));
+    }
+
+    /// Changed regions against the reference snapshot (empty without one).
+    pub fn changes(&self) -> Vec<ChangeRegion> {
+        match &self.snapshot {
+            Some(s) => regions(&s.changed_cells(&self.grid, 3), self.grid.resolution_m(), 2),
+            None => Vec::new(),
+        }
+    }
+
+    /// The client says the robot was moved: the next frame starts relocalisation.
+    pub fn flag_kidnapped(&mut self) {
+        self.client_kidnap_flag = true;
+    }
+
+    /// The session's map and keyframes, to be stored and relocalised against later.
+    pub fn export_reference_map(&self) -> ReferenceMap {
+        ReferenceMap {
+            map: self.occupancy_map(),
+            keyframes: self.keyframes.clone(),
+        }
+    }
+
+    /// Adds a stored map to relocalise against (in `localization`/`auto` mode, or after a kidnap).
+    pub fn add_reference_map(&mut self, id: String, map: ReferenceMap) -> Result<(), SlamError> {
+        if map.keyframes.is_empty() {
+            return Err(SlamError::ReferenceMap(id, "has no keyframes".into()));
+        }
+        if map.keyframes.iter().any(|k| !k.pose.is_finite()) {
+            return Err(SlamError::ReferenceMap(
+                id,
+                "has a non-finite keyframe pose".into(),
+            ));
+        }
+        self.references.retain(|r| r.id != id);
+        self.references.push(StoredReference { id, map });
+        Ok(())
+    }
+
+    /// Ids of the stored reference maps.
+    pub fn reference_map_ids(&self) -> Vec<String> {
+        self.references.iter().map(|r| r.id.clone()).collect()
+    }
+
+    fn beam_model(&self) -> BeamModel {
+        let m = &self.config.mcl;
+        BeamModel {
+            z_hit: m.z_hit,
+            z_rand: m.z_rand,
+            sigma_hit_m: m.sigma_hit_m.max(2.0 * self.config.grid.resolution_m),
+            d_max_m: m.d_max_m,
+        }
+    }
+
+    fn lidar_mount(&self) -> Pose2 {
+        self.config
+            .sensors
+            .lidar
+            .map_or_else(Pose2::identity, |l| l.mount)
+    }
+
+    /// Processes one frame. Frames must come in time order; a refused frame changes nothing.
     pub fn process(&mut self, frame: Frame) -> Result<FrameResult, SlamError> {
-        if let Some(last) = self.last_stamp
-            && frame.stamp < last
+        validate_frame(&frame, self.last_stamp)?;
+        let mut timer = Timer::new();
+        let mut events = Vec::new();
+        let stamp = frame.stamp;
+
+        let delta = match (frame.odometry, self.last_odometry) {
+            (Some(o), Some(prev)) => Some(prev.between(&o.pose)),
+            (Some(_), None) => Some(Pose2::identity()),
+            (None, _) => None,
+        };
+        if let Some(o) = frame.odometry {
+            self.last_odometry = Some(o.pose);
+            self.seen_odometry = true;
+        }
+        let odometry_ok = frame.odometry.is_some() || !self.seen_odometry;
+        let mount = self.lidar_mount();
+        let scan: Option<Scan> = frame.scan.clone();
+        let returns: Vec<(f64, f32)> = scan
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.returns().collect());
+        let beams = BeamSet::from_returns(&returns, self.config.mcl.max_beams, &mount);
+        timer.lap("measurement");
+
+        let model = self.beam_model();
+        let first = self.filter.is_none();
+        if first {
+            self.filter = Some(ParticleFilter::new(
+                self.config.mcl,
+                Pose2::identity(),
+                0.02,
+                1f64.to_radians(),
+                &mut self.rng,
+            ));
+        }
+        let filter = self.filter.as_mut().ok_or_else(|| {
+            SlamError::Config(ConfigError {
+                field: "mcl".into(),
+                reason: "particle filter missing".into(),
+            })
+        })?;
+        if !first {
+            filter.predict(delta.as_ref(), &mut self.rng);
+        }
+        timer.lap("predict");
+
+        let max_range = returns.iter().map(|r| f64::from(r.1)).fold(0.0, f64::max);
+        let radius = self
+            .config
+            .mcl
+            .field_radius_m
+            .min(max_range + self.config.mcl.d_max_m + 1.0);
+        let prior = filter.estimate();
+        let need_field = self.field.is_none()
+            || self.frames_since_field >= self.config.mcl.field_every_frames
+            || self.grid.changed_last_update() > 200
+            || prior.distance(&self.field_centre) > radius / 4.0;
+        if need_field && !beams.is_empty() {
+            self.field = Some(LikelihoodField::build(
+                &self.grid, prior.x, prior.y, radius, model,
+            ));
+            self.field_centre = prior;
+            self.frames_since_field = 0;
+        } else {
+            self.frames_since_field += 1;
+        }
+        timer.lap("field");
+
+        let mut best_score = None;
+        let mut n_eff = filter.len() as f64;
+        if !beams.is_empty()
+            && let Some(field) = &self.field
+            && field.occupied_cells() >= 50
         {
-            return Err(SlamError::StampBackwards {
-                got: frame.stamp,
-                last,
-            });
+            let c = filter.correct(field, &beams, &mut self.rng);
+            best_score = Some(c.best_score);
+            n_eff = c.n_eff;
         }
-        if let Some(odo) = frame.odometry {
-            if let Some(prev) = self.last_odometry {
-                self.pose = self.pose.compose(&prev.between(&odo.pose));
+        let estimate = filter.estimate();
+        timer.lap("correct");
+
+        let mut kidnap_now = None;
+        if self.config.stages.kidnap_recovery && !self.kidnapped {
+            kidnap_now = self
+                .kidnap
+                .update(&self.config.kidnap, best_score, odometry_ok);
+            if self.client_kidnap_flag {
+                kidnap_now = Some(KidnapCause::ClientFlag);
             }
-            self.last_odometry = Some(odo.pose);
         }
-        self.last_stamp = Some(frame.stamp);
+        self.client_kidnap_flag = false;
+        if let Some(cause) = kidnap_now {
+            self.kidnapped = true;
+            events.push(Event::KidnapDetected { stamp, cause });
+        }
+        timer.lap("kidnap");
+
+        self.pose = estimate;
+        let may_update = !self.kidnapped
+            && odometry_ok
+            && (first || n_eff > filter.len() as f64 / 4.0 || self.config.stages.scan_refinement);
+        let mapping = self.config.mode != SessionMode::Localization;
+        if let Some(s) = &scan
+            && may_update
+        {
+            self.grid
+                .insert_scan(&self.pose.compose(&mount), s, None, stamp);
+        }
+        timer.lap("map_update");
+
+        if let Some(s) = &scan
+            && !self.kidnapped
+            && mapping
+        {
+            let need_kf = match self.keyframes.last() {
+                None => true,
+                Some(k) => {
+                    let d = k.pose.between(&self.pose);
+                    d.x.hypot(d.y) >= self.config.keyframes.min_translation_m
+                        || d.theta.abs() >= self.config.keyframes.min_rotation_rad
+                }
+            };
+            if need_kf {
+                self.keyframes.push(Keyframe {
+                    id: self.keyframes.len(),
+                    stamp,
+                    pose: self.pose,
+                    scan: s.clone(),
+                    sensor_mount: mount,
+                });
+            }
+        }
+        timer.lap("keyframes");
+
+        self.status = if self.kidnapped {
+            TrackingStatus::Kidnapped
+        } else if best_score.is_none() && self.frames < 1 {
+            TrackingStatus::Initialising
+        } else {
+            TrackingStatus::Tracking
+        };
+        let anchor = self.keyframes.last().map(|k| (k.id, &k.pose));
+        self.trajectory.push(stamp, &self.pose, anchor);
+        self.last_stamp = Some(stamp);
+        self.frames += 1;
+        self.events.extend(events.iter().cloned());
+        timer.lap("output");
+        let total: f64 = timer.out.iter().map(|t| t.ms).sum();
+        timer.out.push(StageTiming {
+            stage: "total".into(),
+            ms: total,
+        });
         Ok(FrameResult {
-            stamp: frame.stamp,
+            stamp,
             pose: self.pose,
             camera_pose: self.config.sensors.camera_mount.camera_pose(&self.pose),
-            status: TrackingStatus::Tracking,
-            events: Vec::new(),
-            timings: Vec::new(),
+            status: self.status,
+            events,
+            timings: timer.out,
         })
+    }
+
+    /// Re-renders the grid from the keyframes (after their poses moved).
+    pub fn rerender_map(&mut self) {
+        render_keyframes(&mut self.grid, &self.keyframes);
+        self.field = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::{LidarConfig, Odometry};
+
+    fn lidar_config() -> SessionConfig {
+        let mut c = SessionConfig::default();
+        c.sensors.lidar = Some(LidarConfig {
+            angle_min_rad: -std::f64::consts::PI,
+            angle_max_rad: std::f64::consts::PI - std::f64::consts::TAU / 360.0,
+            angle_increment_rad: std::f64::consts::TAU / 360.0,
+            range_min_m: 0.05,
+            range_max_m: 20.0,
+            mount: Pose2::identity(),
+        });
+        c.mcl.particles = 100;
+        c
+    }
+
+    /// A scan inside the box [-4, 6] × [-2, 3] from base pose `p`.
+    fn room_scan(p: &Pose2) -> Scan {
+        let ranges: Vec<f32> = (0..360)
+            .map(|i| {
+                let b =
+                    p.theta - std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 360.0;
+                let (s, c) = b.sin_cos();
+                let tx = if c > 1e-9 {
+                    (6.0 - p.x) / c
+                } else if c < -1e-9 {
+                    (-4.0 - p.x) / c
+                } else {
+                    f64::INFINITY
+                };
+                let ty = if s > 1e-9 {
+                    (3.0 - p.y) / s
+                } else if s < -1e-9 {
+                    (-2.0 - p.y) / s
+                } else {
+                    f64::INFINITY
+                };
+                tx.min(ty) as f32
+            })
+            .collect();
+        Scan::new(
+            -std::f64::consts::PI,
+            std::f64::consts::PI - std::f64::consts::TAU / 360.0,
+            std::f64::consts::TAU / 360.0,
+            0.05,
+            20.0,
+            &ranges,
+        )
+        .unwrap()
+    }
+
+    fn frame(t: f64, truth: &Pose2, odo: &Pose2) -> Frame {
+        Frame {
+            stamp: t,
+            odometry: Some(Odometry::new(odo.x, odo.y, odo.theta).unwrap()),
+            rgb: None,
+            depth: None,
+            scan: Some(room_scan(truth)),
+        }
+    }
+
+    #[test]
+    fn tracks_a_robot_in_a_room_despite_odometry_drift() {
+        let mut s = Session::new(lidar_config()).unwrap();
+        let mut odo = Pose2::identity();
+        let mut truth = Pose2::identity();
+        for k in 0..40 {
+            let step = Pose2::new(0.1, 0.0, 0.02);
+            truth = truth.compose(&step);
+            // Odometry over-reads translation by 10 % and turns 20 % too much.
+            odo = odo.compose(&Pose2::new(0.11, 0.0, 0.024));
+            let r = s.process(frame(f64::from(k) * 0.1, &truth, &odo)).unwrap();
+            assert!(r.timings.iter().any(|t| t.stage == "total"));
+        }
+        let err = s.pose().distance(&truth);
+        assert!(err < 0.1, "{err} {:?} {:?}", s.pose(), truth);
+        assert!(!s.keyframes().is_empty());
+        assert_eq!(s.trajectory().len(), 40);
+        let map = s.occupancy_map();
+        assert!(map.cells.iter().any(|&c| c > 65));
+    }
+
+    #[test]
+    fn a_refused_frame_changes_nothing() {
+        let mut s = Session::new(lidar_config()).unwrap();
+        s.process(frame(1.0, &Pose2::identity(), &Pose2::identity()))
+            .unwrap();
+        let before = (s.pose(), s.frame_count(), s.particles());
+        let err = s
+            .process(frame(0.5, &Pose2::identity(), &Pose2::identity()))
+            .unwrap_err();
+        assert!(matches!(err, SlamError::StampBackwards { .. }));
+        let mut bad = frame(2.0, &Pose2::identity(), &Pose2::identity());
+        bad.stamp = f64::NAN;
+        assert!(s.process(bad).is_err());
+        assert_eq!(before, (s.pose(), s.frame_count(), s.particles()));
+    }
+
+    #[test]
+    fn same_seed_same_result() {
+        let run = || {
+            let mut s = Session::new(lidar_config()).unwrap();
+            let mut odo = Pose2::identity();
+            let mut truth = Pose2::identity();
+            for k in 0..10 {
+                truth = truth.compose(&Pose2::new(0.1, 0.0, 0.0));
+                odo = odo.compose(&Pose2::new(0.12, 0.0, 0.01));
+                s.process(frame(f64::from(k), &truth, &odo)).unwrap();
+            }
+            s.pose()
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn invalid_config_is_refused() {
+        let mut c = lidar_config();
+        c.mcl.particles = 0;
+        assert!(matches!(Session::new(c), Err(SlamError::Config(_))));
     }
 }

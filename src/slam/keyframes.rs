@@ -1,0 +1,90 @@
+//! Keyframes (pose, scan, place descriptors) and the per-frame trajectory anchored on them, so
+//! that a pose-graph correction moves the whole past trajectory with its keyframes.
+
+use crate::geometry::Pose2;
+use crate::sensors::Scan;
+use serde::{Deserialize, Serialize};
+
+/// A stored view of a place: where it was taken and what was seen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Keyframe {
+    pub id: usize,
+    pub stamp: f64,
+    /// Base pose in the map frame (moved by loop closures).
+    pub pose: Pose2,
+    /// The planar scan (lidar, or virtual from depth) in the sensor frame.
+    pub scan: Scan,
+    /// Pose of the scan's sensor in the base frame.
+    #[serde(default)]
+    pub sensor_mount: Pose2,
+}
+
+impl Keyframe {
+    /// The pose of the scan's sensor in the map frame.
+    pub fn sensor_pose(&self) -> Pose2 {
+        self.pose.compose(&self.sensor_mount)
+    }
+
+    /// The scan's returns as points in the map frame.
+    pub fn world_points(&self) -> Vec<(f64, f64)> {
+        let s = self.sensor_pose();
+        self.scan
+            .returns()
+            .map(|(b, r)| {
+                let r = f64::from(r);
+                s.transform_point(r * b.cos(), r * b.sin())
+            })
+            .collect()
+    }
+}
+
+/// One frame's pose, stored relative to a keyframe.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryEntry {
+    pub stamp: f64,
+    pub anchor: Option<usize>,
+    pub relative: Pose2,
+}
+
+/// The session's trajectory: every processed frame, anchored on the keyframe current at its time.
+#[derive(Debug, Clone, Default)]
+pub struct AnchoredTrajectory {
+    entries: Vec<TrajectoryEntry>,
+}
+
+impl AnchoredTrajectory {
+    /// Records a frame at map pose `pose`, anchored on `anchor` (index, pose) if there is one.
+    pub fn push(&mut self, stamp: f64, pose: &Pose2, anchor: Option<(usize, &Pose2)>) {
+        let (anchor, relative) = match anchor {
+            Some((i, a)) => (Some(i), a.between(pose)),
+            None => (None, *pose),
+        };
+        self.entries.push(TrajectoryEntry {
+            stamp,
+            anchor,
+            relative,
+        });
+    }
+
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Every frame's (stamp, pose) with the keyframes' current poses.
+    pub fn poses(&self, keyframes: &[Keyframe]) -> Vec<(f64, Pose2)> {
+        self.entries
+            .iter()
+            .map(|e| {
+                let pose = match e.anchor.and_then(|i| keyframes.get(i)) {
+                    Some(k) => k.pose.compose(&e.relative),
+                    None => e.relative,
+                };
+                (e.stamp, pose)
+            })
+            .collect()
+    }
+}
