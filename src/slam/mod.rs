@@ -11,6 +11,9 @@ pub mod map_render;
 pub mod mcl;
 mod occupancy_map;
 mod pipeline;
+pub mod scan_matcher;
+#[cfg(test)]
+pub(crate) mod synthetic_room;
 
 pub use changes::{ChangeKind, ChangeRegion};
 pub use config::{ConfigError, SessionConfig, SessionMode, StageSwitches};
