@@ -186,9 +186,7 @@ mod tests {
                 for yy in 0..h {
                     for xx in 0..w {
                         if mask[yy * w + xx] {
-                            let d = ((x as f64 - xx as f64).powi(2)
-                                + (y as f64 - yy as f64).powi(2))
-                                as f64;
+                            let d = (x as f64 - xx as f64).powi(2) + (y as f64 - yy as f64).powi(2);
                             out[y * w + x] = out[y * w + x].min(d);
                         }
                     }

@@ -319,6 +319,11 @@ impl Session {
         Ok(())
     }
 
+    /// A stored reference map by id.
+    pub fn reference_map(&self, id: &str) -> Option<&ReferenceMap> {
+        self.references.iter().find(|r| r.id == id).map(|r| &r.map)
+    }
+
     /// Ids of the stored reference maps.
     pub fn reference_map_ids(&self) -> Vec<String> {
         self.references.iter().map(|r| r.id.clone()).collect()
