@@ -82,3 +82,41 @@ fn a_path_that_is_no_dataset_is_a_clear_error() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown dataset format"));
 }
+
+#[test]
+fn a_tum_folder_has_a_reference_but_no_odometry() {
+    let folder = data("tum/fr2_desk_mini");
+    let out = dikslam(&["dataset", "info", folder.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("kind:      tum") && text.contains("frames:    3"),
+        "{text}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt.tum");
+    let out = dikslam(&[
+        "dataset",
+        "reference",
+        folder.to_str().unwrap(),
+        "-o",
+        gt.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert!(Trajectory::read_tum(&gt).unwrap().len() > 3);
+    let odom = dir.path().join("odom.tum");
+    let out = dikslam(&[
+        "dataset",
+        "odometry",
+        folder.to_str().unwrap(),
+        "-o",
+        odom.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no odometry"));
+    assert!(!odom.exists());
+}

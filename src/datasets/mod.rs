@@ -4,9 +4,11 @@
 pub mod carmen;
 mod error;
 mod text;
+pub mod tum;
 
 pub use carmen::CarmenLog;
 pub use error::DatasetError;
+pub use tum::TumFolder;
 
 use crate::eval::Trajectory;
 use crate::sensors::{Frame, SensorConfig};
@@ -78,10 +80,7 @@ pub trait Dataset {
 pub fn open(path: &Path, format: Format) -> Result<Box<dyn Dataset>, DatasetError> {
     match format {
         Format::Carmen => Ok(Box::new(CarmenLog::open(path)?)),
-        Format::Tum => Err(DatasetError::Unsupported {
-            path: path.to_path_buf(),
-            reason: "the TUM RGB-D folder reader is not part of this build yet".into(),
-        }),
+        Format::Tum => Ok(Box::new(TumFolder::open(path)?)),
         Format::Sim => Err(DatasetError::Unsupported {
             path: path.to_path_buf(),
             reason: "the simulator folder reader is not part of this build yet".into(),
