@@ -49,6 +49,9 @@ create table keyframes (
     x_m         real not null,
     y_m         real not null,
     theta_rad   real not null,
+    mount_x_m   real not null,
+    mount_y_m   real not null,
+    mount_theta_rad real not null,
     scan        blob not null,
     signature   blob not null,
     primary key (session_id, idx)
@@ -83,6 +86,9 @@ create table map_keyframes (
     x_m         real not null,
     y_m         real not null,
     theta_rad   real not null,
+    mount_x_m   real not null,
+    mount_y_m   real not null,
+    mount_theta_rad real not null,
     scan        blob not null,
     signature   blob not null,
     primary key (map_id, idx)

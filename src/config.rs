@@ -198,11 +198,8 @@ mod tests {
             "[server]\nqueue_capacity = 3\nbind = \"127.0.0.1:9000\"\n[store]\ndb_path = \"a.db\"\n",
         )
         .unwrap();
-        let cfg = Config::load(
-            Some(&path),
-            env(&[("DIKSLAM_DB", "b.db"), ("HOME", "/x")]),
-        )
-        .unwrap();
+        let cfg =
+            Config::load(Some(&path), env(&[("DIKSLAM_DB", "b.db"), ("HOME", "/x")])).unwrap();
         assert_eq!(cfg.server.queue_capacity, 3);
         assert_eq!(cfg.server.bind.port(), 9000);
         assert_eq!(cfg.store.db_path, PathBuf::from("b.db"));

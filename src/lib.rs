@@ -2,11 +2,11 @@
 //! is synchronous and deterministic; `store` and `service` wrap it; `sim` and `datasets` only
 //! produce frames.
 
+pub mod config;
 pub mod datasets;
 pub mod eval;
 pub mod geometry;
 pub mod sensors;
+pub mod service;
 pub mod slam;
 pub mod store;
-pub mod config;
-pub mod service;

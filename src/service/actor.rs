@@ -3,10 +3,11 @@
 //! store before answering them (an acknowledged frame is a committed frame).
 
 use super::error::ApiError;
+use super::maps::keyframe_record;
 use super::wire::{CameraPoseDto, FrameAck, PoseDto, TimingDto};
 use crate::sensors::{Frame, SensorConfig};
 use crate::slam::{FrameResult, Session, SlamError};
-use crate::store::{CameraPose, FrameWrite, PoseRecord, SessionId, Store};
+use crate::store::{CameraPose, FrameWrite, KeyframeRecord, PoseRecord, SessionId, Store};
 use std::sync::Arc;
 use std::time::Instant;
 use tokio::sync::{broadcast, mpsc, oneshot};
@@ -54,6 +55,7 @@ impl SessionHandle {
             stream: stream.clone(),
             batch_max_frames,
             next_seq: 0,
+            keyframes_stored: 0,
         };
         tokio::spawn(actor.run(session));
         Arc::new(Self {
@@ -129,6 +131,8 @@ struct Actor {
     stream: broadcast::Sender<Arc<str>>,
     batch_max_frames: usize,
     next_seq: u64,
+    /// How many of the engine's keyframes are already in the store.
+    keyframes_stored: usize,
 }
 
 struct Job {
@@ -210,18 +214,28 @@ impl Actor {
     /// Returns the engine, or `None` if it or the store failed (the session then stops).
     async fn process_batch(&mut self, session: Session, jobs: Vec<Job>) -> Option<Session> {
         let started = Instant::now();
+        let mut stored = self.keyframes_stored;
         let outcome = tokio::task::spawn_blocking(move || {
             let mut session = session;
             let mut jobs = jobs;
-            let results: Vec<Result<FrameResult, SlamError>> = jobs
+            let results: Vec<(Result<FrameResult, SlamError>, Vec<KeyframeRecord>)> = jobs
                 .iter_mut()
                 .filter_map(|j| j.frame.take())
-                .map(|f| session.process(f))
+                .map(|f| {
+                    let result = session.process(f);
+                    let all = session.keyframes();
+                    let new = all[stored.min(all.len())..]
+                        .iter()
+                        .map(keyframe_record)
+                        .collect();
+                    stored = all.len();
+                    (result, new)
+                })
                 .collect();
-            (session, jobs, results)
+            (session, jobs, results, stored)
         })
         .await;
-        let (session, jobs, results) = match outcome {
+        let (session, jobs, results, stored) = match outcome {
             Ok(x) => x,
             Err(e) => {
                 tracing::error!(session = %self.id, "engine panicked: {e}");
@@ -230,14 +244,16 @@ impl Actor {
         };
         let mut writes = Vec::new();
         let mut answers = Vec::with_capacity(jobs.len());
-        for (job, result) in jobs.into_iter().zip(results) {
+        self.keyframes_stored = stored;
+        for (job, (result, keyframes)) in jobs.into_iter().zip(results) {
             let queue_ms = started.duration_since(job.queued).as_secs_f64() * 1e3;
             metrics::histogram!("dikslam_queue_wait_seconds").record(queue_ms / 1e3);
             match result {
                 Ok(r) => {
                     let seq = self.next_seq;
                     self.next_seq += 1;
-                    let (write, ack) = acknowledge(seq, &r, queue_ms);
+                    let (mut write, ack) = acknowledge(seq, &r, queue_ms);
+                    write.keyframes = keyframes;
                     writes.push(write);
                     answers.push((job.reply, Ok(ack)));
                 }

@@ -199,6 +199,10 @@ impl From<SlamError> for ApiError {
         match e {
             SlamError::Sensor(s) => s.into(),
             SlamError::StampBackwards { got, last } => Self::StampOutOfOrder { got, last },
+            SlamError::Config(c) => Self::InvalidConfig {
+                field: format!("config.{}", c.field),
+                detail: c.to_string(),
+            },
             other => Self::Internal(other.to_string()),
         }
     }

@@ -49,8 +49,8 @@ pub struct ParsedMeta {
 /// Parses and validates `meta` JSON. Bare `NaN`/`Infinity` (as Python's `json` writes them) are
 /// read as numbers so that they are refused by validation with their field named.
 pub fn parse_meta(part: &str, bytes: &[u8]) -> Result<ParsedMeta, ApiError> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|_| ApiError::malformed(part, "is not UTF-8 text"))?;
+    let text =
+        std::str::from_utf8(bytes).map_err(|_| ApiError::malformed(part, "is not UTF-8 text"))?;
     let value: Value = serde_json::from_str(&quote_non_finite(text))
         .map_err(|e| ApiError::malformed(part, format!("is not valid JSON: {e}")))?;
     let obj = value
@@ -136,7 +136,10 @@ fn number(v: Option<&Value>, field: &str) -> Result<Option<f64>, ApiError> {
             "NaN" => Ok(Some(f64::NAN)),
             "Infinity" => Ok(Some(f64::INFINITY)),
             "-Infinity" => Ok(Some(f64::NEG_INFINITY)),
-            _ => Err(ApiError::invalid(field, format!("must be a number, got {s:?}"))),
+            _ => Err(ApiError::invalid(
+                field,
+                format!("must be a number, got {s:?}"),
+            )),
         },
         Some(other) => Err(ApiError::invalid(
             field,

@@ -51,5 +51,8 @@ fn describe() {
         "Time a frame waited in its session's queue"
     );
     metrics::describe_gauge!("dikslam_sessions_live", "Sessions with a live engine");
-    metrics::describe_gauge!("dikslam_queue_depth", "Frames waiting in all session queues");
+    metrics::describe_gauge!(
+        "dikslam_queue_depth",
+        "Frames waiting in all session queues"
+    );
 }

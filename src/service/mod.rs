@@ -4,6 +4,7 @@
 
 mod actor;
 mod body;
+pub mod client;
 mod error;
 mod maps;
 mod meta;
@@ -70,6 +71,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .merge(routes::sessions::router())
         .merge(routes::frames::router())
         .merge(routes::reads::router())
+        .merge(routes::live::router())
         .merge(routes::stream::router())
         .merge(routes::maps::router())
         .merge(routes::health::router())
@@ -96,13 +98,12 @@ impl Application {
         let store = Store::open(&config.store.db_path, config.store.durability).await?;
         let interrupted = store.interrupt_open_sessions().await?;
         if interrupted > 0 {
-            tracing::warn!(interrupted, "sessions left open by the previous run are now interrupted");
+            tracing::warn!(
+                interrupted,
+                "sessions left open by the previous run are now interrupted"
+            );
         }
-        let state = AppState::new(
-            store.clone(),
-            config.server.clone(),
-            metrics::prometheus(),
-        );
+        let state = AppState::new(store.clone(), config.server.clone(), metrics::prometheus());
         let limit = config.server.body_limit_bytes;
         let (router, api) = api_router().split_for_parts();
         let mut api = api;

@@ -15,27 +15,27 @@ pub fn resolve(req: &CreateSession) -> Result<(SessionConfig, String), ApiError>
     if !MODES.contains(&mode.as_str()) {
         return Err(invalid("mode", format!("{mode:?} is not one of {MODES:?}")));
     }
-    let base = preset(req.preset.as_deref().unwrap_or("dik"))?;
+    let base = SessionConfig::preset(req.preset.as_deref().unwrap_or("dik"))
+        .map_err(|e| invalid("preset", e.reason))?;
     let mut merged = serde_json::to_value(&base).map_err(|e| invalid("config", e.to_string()))?;
     if let Some(overrides) = &req.config {
         let Value::Object(o) = overrides else {
             return Err(invalid("config", "must be a JSON object".to_owned()));
         };
+        if o.contains_key("mode") {
+            return Err(invalid(
+                "config.mode",
+                "set the mode at the top level".to_owned(),
+            ));
+        }
         merge(&mut merged, o, "config")?;
+    }
+    if let Value::Object(m) = &mut merged {
+        m.insert("mode".into(), Value::String(mode.clone()));
     }
     let config: SessionConfig =
         serde_json::from_value(merged).map_err(|e| invalid("config", e.to_string()))?;
     Ok((config, mode))
-}
-
-fn preset(name: &str) -> Result<SessionConfig, ApiError> {
-    match name {
-        "dik" => Ok(SessionConfig::default()),
-        other => Err(invalid(
-            "preset",
-            format!("{other:?} is not a known preset (dik)"),
-        )),
-    }
 }
 
 /// Writes `overrides` into `base`, refusing keys `base` does not have.
@@ -78,21 +78,41 @@ mod tests {
 
     #[test]
     fn overrides_reach_nested_fields() {
-        let (cfg, mode) = resolve(&req(json!({"seed": 7, "sensors": {"depth_scale": 1000.0}})))
-            .unwrap();
-        assert_eq!((cfg.seed, cfg.sensors.depth_scale, mode.as_str()), (7, 1000.0, "mapping"));
+        let (cfg, mode) =
+            resolve(&req(json!({"seed": 7, "sensors": {"depth_scale": 1000.0}}))).unwrap();
+        assert_eq!(
+            (cfg.seed, cfg.sensors.depth_scale, mode.as_str()),
+            (7, 1000.0, "mapping")
+        );
+        assert_eq!(cfg.mode, crate::slam::SessionMode::Mapping);
         assert_eq!(cfg.sensors.camera, SessionConfig::default().sensors.camera);
     }
 
     #[test]
     fn unknown_keys_bad_types_and_modes_name_their_field() {
         let field = |r: &CreateSession| resolve(r).unwrap_err().problem().field.unwrap();
-        assert_eq!(field(&req(json!({"sensors": {"dpth": 1}}))), "config.sensors.dpth");
+        assert_eq!(
+            field(&req(json!({"sensors": {"dpth": 1}}))),
+            "config.sensors.dpth"
+        );
         assert_eq!(field(&req(json!({"seed": "x"}))), "config");
         let bad_mode = CreateSession {
             mode: Some("flying".into()),
             ..CreateSession::default()
         };
         assert_eq!(field(&bad_mode), "mode");
+        let baseline = CreateSession {
+            preset: Some("baseline-mcl".into()),
+            mode: Some("auto".into()),
+            ..CreateSession::default()
+        };
+        let (cfg, _) = resolve(&baseline).unwrap();
+        assert!(!cfg.stages.kidnap_recovery);
+        assert_eq!(cfg.mode, crate::slam::SessionMode::Auto);
+        let unknown = CreateSession {
+            preset: Some("fast".into()),
+            ..CreateSession::default()
+        };
+        assert_eq!(field(&unknown), "preset");
     }
 }

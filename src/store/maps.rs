@@ -56,8 +56,9 @@ impl Store {
         }
         for k in &map.keyframes {
             sqlx::query(
-                "insert into map_keyframes (map_id, idx, stamp_s, x_m, y_m, theta_rad, scan, signature)
-                 values (?, ?, ?, ?, ?, ?, ?, ?)",
+                "insert into map_keyframes (map_id, idx, stamp_s, x_m, y_m, theta_rad,
+                     mount_x_m, mount_y_m, mount_theta_rad, scan, signature)
+                 values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             )
             .bind(&id)
             .bind(i64::from(k.idx))
@@ -65,6 +66,9 @@ impl Store {
             .bind(k.pose.x)
             .bind(k.pose.y)
             .bind(k.pose.theta)
+            .bind(k.sensor_mount.x)
+            .bind(k.sensor_mount.y)
+            .bind(k.sensor_mount.theta)
             .bind(encode_scan(&k.scan))
             .bind(encode_signature(&k.signature))
             .execute(&mut *tx)
@@ -166,9 +170,11 @@ impl Store {
     }
 }
 
-const SUMMARY_SQL_ALL: &str = "select m.*, (select count(*) from map_keyframes k where k.map_id = m.id) as keyframe_count
+const SUMMARY_SQL_ALL: &str =
+    "select m.*, (select count(*) from map_keyframes k where k.map_id = m.id) as keyframe_count
      from reference_maps m order by created_at_unix_s, id";
-const SUMMARY_SQL_ONE: &str = "select m.*, (select count(*) from map_keyframes k where k.map_id = m.id) as keyframe_count
+const SUMMARY_SQL_ONE: &str =
+    "select m.*, (select count(*) from map_keyframes k where k.map_id = m.id) as keyframe_count
      from reference_maps m where id = ?";
 
 fn summary_from_row(r: &SqliteRow) -> Result<MapSummary, StoreError> {
@@ -220,6 +226,7 @@ mod tests {
                     idx: i,
                     stamp_s: f64::from(i),
                     pose: Pose2::new(f64::from(i), 0.0, 0.1),
+                    sensor_mount: Pose2::identity(),
                     scan: Scan::new(0.0, 0.2, 0.1, 0.1, 5.0, &[1.0, 2.0, 3.0]).unwrap(),
                     signature: vec![f32::from(i as u8); 8],
                 })

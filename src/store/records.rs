@@ -10,7 +10,9 @@ use uuid::Uuid;
 macro_rules! id_type {
     ($name:ident, $what:literal) => {
         #[doc = concat!("The id of a ", $what, " (a UUID).")]
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        #[derive(
+            Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+        )]
         #[serde(transparent)]
         pub struct $name(pub Uuid);
 
@@ -145,8 +147,12 @@ pub struct EventRecord {
 pub struct KeyframeRecord {
     pub idx: u32,
     pub stamp_s: f64,
+    /// Base pose in the map frame.
     pub pose: Pose2,
+    /// Pose of the scan's sensor in the base frame.
+    pub sensor_mount: Pose2,
     pub scan: Scan,
+    /// Place-recognition signature (empty when the engine keeps none).
     pub signature: Vec<f32>,
 }
 

@@ -123,8 +123,9 @@ impl Store {
             }
             for k in &f.keyframes {
                 sqlx::query(
-                    "insert or replace into keyframes (session_id, idx, stamp_s, x_m, y_m, theta_rad, scan, signature)
-                     values (?, ?, ?, ?, ?, ?, ?, ?)",
+                    "insert or replace into keyframes (session_id, idx, stamp_s, x_m, y_m, theta_rad,
+                     mount_x_m, mount_y_m, mount_theta_rad, scan, signature)
+                     values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 )
                 .bind(&sid)
                 .bind(i64::from(k.idx))
@@ -132,6 +133,9 @@ impl Store {
                 .bind(k.pose.x)
                 .bind(k.pose.y)
                 .bind(k.pose.theta)
+                .bind(k.sensor_mount.x)
+                .bind(k.sensor_mount.y)
+                .bind(k.sensor_mount.theta)
                 .bind(encode_scan(&k.scan))
                 .bind(encode_signature(&k.signature))
                 .execute(&mut *tx)
@@ -173,14 +177,13 @@ impl Store {
         after_id: i64,
         limit: u32,
     ) -> Result<Vec<EventRecord>, StoreError> {
-        let rows = sqlx::query(
-            "select * from events where session_id = ? and id > ? order by id limit ?",
-        )
-        .bind(id.to_string())
-        .bind(after_id)
-        .bind(i64::from(limit))
-        .fetch_all(&self.pool)
-        .await?;
+        let rows =
+            sqlx::query("select * from events where session_id = ? and id > ? order by id limit ?")
+                .bind(id.to_string())
+                .bind(after_id)
+                .bind(i64::from(limit))
+                .fetch_all(&self.pool)
+                .await?;
         rows.iter()
             .map(|r| {
                 Ok(EventRecord {
@@ -293,6 +296,11 @@ pub(super) fn keyframe_from_row(r: &SqliteRow) -> Result<KeyframeRecord, StoreEr
             y: r.try_get("y_m")?,
             theta: r.try_get("theta_rad")?,
         },
+        sensor_mount: Pose2 {
+            x: r.try_get("mount_x_m")?,
+            y: r.try_get("mount_y_m")?,
+            theta: r.try_get("mount_theta_rad")?,
+        },
         scan: decode_scan(&scan)?,
         signature: decode_signature(&sig)?,
     })
@@ -322,7 +330,10 @@ mod tests {
                 },
             },
             events: if seq == 1 {
-                vec![("kidnap_detected".into(), r#"{"kind":"kidnap_detected"}"#.into())]
+                vec![(
+                    "kidnap_detected".into(),
+                    r#"{"kind":"kidnap_detected"}"#.into(),
+                )]
             } else {
                 vec![]
             },
@@ -331,6 +342,7 @@ mod tests {
                     idx: 0,
                     stamp_s: 0.0,
                     pose: Pose2::identity(),
+                    sensor_mount: Pose2::new(0.1, 0.0, 0.0),
                     scan: Scan::new(0.0, 0.2, 0.1, 0.1, 5.0, &[1.0, 2.0, 9.0]).unwrap(),
                     signature: vec![1.0, 2.0],
                 }]
@@ -386,7 +398,9 @@ mod tests {
             .unwrap();
         store.append_frames(id, &[frame(0, 0.0)]).await.unwrap();
         // seq 1 is fine, the repeated seq 0 violates the primary key: the whole batch rolls back.
-        let err = store.append_frames(id, &[frame(1, 1.0), frame(0, 5.0)]).await;
+        let err = store
+            .append_frames(id, &[frame(1, 1.0), frame(0, 5.0)])
+            .await;
         assert!(err.is_err());
         assert_eq!(store.trajectory(id).await.unwrap().len(), 1);
         assert!(store.events(id, 0, 10).await.unwrap().is_empty());

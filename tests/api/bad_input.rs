@@ -48,7 +48,13 @@ async fn malformed_multipart_is_a_400_and_changes_nothing() {
     // Multipart without its meta part.
     let form = reqwest::multipart::Form::new()
         .part("rgb", reqwest::multipart::Part::bytes(rgb_png(80, 60)));
-    assert_problem(app.post_form(&id, form).await, 400, "malformed-request", Some("meta")).await;
+    assert_problem(
+        app.post_form(&id, form).await,
+        400,
+        "malformed-request",
+        Some("meta"),
+    )
+    .await;
     assert_unchanged(&app, &id, &traj, &pose).await;
 }
 
@@ -57,12 +63,18 @@ async fn an_image_of_the_wrong_size_is_a_422_naming_it() {
     let app = spawn_app().await;
     let (id, traj, pose) = session_with_two_frames(&app).await;
     let resp = app
-        .post_form(&id, frame_form(&meta(9.0, 5.0), Some(rgb_png(40, 30)), None))
+        .post_form(
+            &id,
+            frame_form(&meta(9.0, 5.0), Some(rgb_png(40, 30)), None),
+        )
         .await;
     let body = assert_problem(resp, 422, "invalid-field", Some("rgb")).await;
     assert!(body["detail"].as_str().unwrap().contains("40×30"), "{body}");
     let resp = app
-        .post_form(&id, frame_form(&meta(9.0, 5.0), None, Some(depth_png16(81, 60))))
+        .post_form(
+            &id,
+            frame_form(&meta(9.0, 5.0), None, Some(depth_png16(81, 60))),
+        )
         .await;
     assert_problem(resp, 422, "invalid-field", Some("depth")).await;
     assert_unchanged(&app, &id, &traj, &pose).await;
@@ -75,11 +87,18 @@ async fn an_8_bit_depth_image_is_a_422_naming_depth() {
     let resp = app
         .post_form(
             &id,
-            frame_form(&meta(9.0, 5.0), Some(rgb_png(80, 60)), Some(depth_png8(80, 60))),
+            frame_form(
+                &meta(9.0, 5.0),
+                Some(rgb_png(80, 60)),
+                Some(depth_png8(80, 60)),
+            ),
         )
         .await;
     let body = assert_problem(resp, 422, "invalid-field", Some("depth")).await;
-    assert!(body["detail"].as_str().unwrap().contains("16-bit"), "{body}");
+    assert!(
+        body["detail"].as_str().unwrap().contains("16-bit"),
+        "{body}"
+    );
     assert_unchanged(&app, &id, &traj, &pose).await;
 }
 
@@ -109,7 +128,10 @@ async fn an_older_stamp_is_a_409() {
     let app = spawn_app().await;
     let (id, traj, pose) = session_with_two_frames(&app).await;
     let resp = app
-        .post_form(&id, frame_form(&meta(1.5, 9.0), Some(rgb_png(80, 60)), None))
+        .post_form(
+            &id,
+            frame_form(&meta(1.5, 9.0), Some(rgb_png(80, 60)), None),
+        )
         .await;
     let body = assert_problem(resp, 409, "stamp-out-of-order", Some("stamp")).await;
     assert!(body["detail"].as_str().unwrap().contains("1.5"), "{body}");
@@ -148,7 +170,9 @@ async fn an_unknown_session_is_a_404_everywhere() {
 async fn a_body_over_the_limit_is_a_413() {
     let app = spawn_app_with(|c| c.server.body_limit_bytes = 64 * 1024).await;
     let (id, traj, pose) = session_with_two_frames(&app).await;
-    let noise: Vec<u8> = (0..200_000u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    let noise: Vec<u8> = (0..200_000u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
     let resp = app
         .post_form(&id, frame_form(&meta(9.0, 5.0), Some(noise), None))
         .await;
@@ -165,7 +189,10 @@ async fn an_invalid_session_config_is_a_422_and_creates_nothing() {
             json!({"config": {"sensors": {"depth_scale": -1.0}}}),
             "config.sensors.depth_scale",
         ),
-        (json!({"config": {"sensors": {"dpeth_scale": 1.0}}}), "config.sensors.dpeth_scale"),
+        (
+            json!({"config": {"sensors": {"dpeth_scale": 1.0}}}),
+            "config.sensors.dpeth_scale",
+        ),
         (json!({"mode": "flying"}), "mode"),
         (json!({"mode": "localization"}), "reference_map_id"),
     ];

@@ -119,7 +119,11 @@ async fn a_killed_server_keeps_every_acknowledged_pose() {
         .map(|p| (p["seq"].as_u64().unwrap(), p["pose"].clone()))
         .collect();
     for (seq, pose) in &acked {
-        assert_eq!(stored.get(seq), Some(pose), "acknowledged frame {seq} lost or changed");
+        assert_eq!(
+            stored.get(seq),
+            Some(pose),
+            "acknowledged frame {seq} lost or changed"
+        );
     }
     // Stored sequence numbers have no holes: a batch is committed whole or not at all.
     assert!(stored.keys().copied().eq(0..stored.len() as u64));

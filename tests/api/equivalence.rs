@@ -1,4 +1,6 @@
-//! Posting frames over HTTP gives exactly the trajectory of running the engine directly.
+//! Posting frames over HTTP gives the trajectory of running the engine directly. Poses agree to
+//! 1e-9 (not bit for bit): serde_json without its `float_roundtrip` feature may read a decimal
+//! odometry value 1 ulp off the client's f64.
 
 use crate::helpers::*;
 use dikslam::sensors::{Frame, Odometry, SensorConfig, decode_depth_png, decode_rgb};
@@ -24,7 +26,10 @@ async fn http_and_direct_runs_give_the_same_trajectory() {
         let (x, y, theta) = (t.sin() * 2.0, t * 0.3, t * 0.7);
         let meta = json!({"stamp": t, "odometry": {"x": x, "y": y, "theta": theta}}).to_string();
         let ack = app
-            .post_form(&id, frame_form(&meta, Some(rgb.clone()), Some(depth.clone())))
+            .post_form(
+                &id,
+                frame_form(&meta, Some(rgb.clone()), Some(depth.clone())),
+            )
             .await;
         assert_eq!(ack.status(), 200);
         let frame = Frame::new(
@@ -40,6 +45,10 @@ async fn http_and_direct_runs_give_the_same_trajectory() {
         let ack: serde_json::Value = ack.json().await.unwrap();
         assert_eq!(ack["pose"]["x"].as_f64().unwrap(), r.pose.x, "frame {i}");
         assert_eq!(ack["pose"]["y"].as_f64().unwrap(), r.pose.y, "frame {i}");
-        assert_eq!(ack["pose"]["theta"].as_f64().unwrap(), r.pose.theta, "frame {i}");
+        assert_eq!(
+            ack["pose"]["theta"].as_f64().unwrap(),
+            r.pose.theta,
+            "frame {i}"
+        );
     }
 }

@@ -10,7 +10,12 @@ async fn a_session_takes_frames_reports_its_trajectory_and_closes() {
     let id = app.new_session().await;
     let ack = app.post_good_frame(&id, 1.0, 0.0).await;
     assert_eq!(ack["seq"], 0);
-    assert!(ack["camera_pose_tum"].as_str().unwrap().starts_with("1.000000 "));
+    assert!(
+        ack["camera_pose_tum"]
+            .as_str()
+            .unwrap()
+            .starts_with("1.000000 ")
+    );
     let resp = app
         .client
         .post(app.url(&format!("/v1/sessions/{id}/odometry")))
@@ -41,7 +46,10 @@ async fn a_session_takes_frames_reports_its_trajectory_and_closes() {
     assert_eq!(lines.len(), 3);
     assert_eq!(lines[0].split_whitespace().count(), 8);
     let (status, info) = app.get_json(&format!("/v1/sessions/{id}")).await;
-    assert_eq!((status.as_u16(), info["frame_count"].as_u64()), (200, Some(3)));
+    assert_eq!(
+        (status.as_u16(), info["frame_count"].as_u64()),
+        (200, Some(3))
+    );
     assert_eq!(info["state"], "open");
 
     let resp = app
@@ -65,10 +73,14 @@ async fn a_session_takes_frames_reports_its_trajectory_and_closes() {
 async fn the_stream_carries_each_pose_as_it_is_acknowledged() {
     let app = spawn_app().await;
     let id = app.new_session().await;
-    let ws_url = format!("{}/v1/sessions/{id}/stream", app.base.replace("http://", "ws://"));
+    let ws_url = format!(
+        "{}/v1/sessions/{id}/stream",
+        app.base.replace("http://", "ws://")
+    );
     let (mut ws, _) = tokio_tungstenite::connect_async(ws_url).await.unwrap();
     for i in 0..3 {
-        app.post_good_frame(&id, f64::from(i), f64::from(i) * 0.1).await;
+        app.post_good_frame(&id, f64::from(i), f64::from(i) * 0.1)
+            .await;
     }
     let mut seqs = Vec::new();
     while seqs.len() < 3 {

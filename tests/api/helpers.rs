@@ -8,12 +8,10 @@ use reqwest::multipart::{Form, Part};
 use reqwest::{Response, StatusCode};
 use serde_json::{Value, json};
 use std::net::SocketAddr;
-use std::path::PathBuf;
 
 pub struct TestApp {
     pub base: String,
     pub client: reqwest::Client,
-    pub db: PathBuf,
     _dir: tempfile::TempDir,
 }
 
@@ -28,7 +26,7 @@ pub async fn spawn_app_with(adjust: impl FnOnce(&mut Config)) -> TestApp {
     let db = dir.path().join("dikslam.db");
     let mut config = Config::default();
     config.server.bind = SocketAddr::from(([127, 0, 0, 1], 0));
-    config.store.db_path = db.clone();
+    config.store.db_path = db;
     adjust(&mut config);
     let app = Application::build(&config).await.unwrap();
     let addr = app.local_addr().unwrap();
@@ -36,7 +34,6 @@ pub async fn spawn_app_with(adjust: impl FnOnce(&mut Config)) -> TestApp {
     TestApp {
         base: format!("http://{addr}"),
         client: reqwest::Client::new(),
-        db,
         _dir: dir,
     }
 }
@@ -82,7 +79,9 @@ fn encode(img: DynamicImage) -> Vec<u8> {
 pub fn frame_form(meta: &str, rgb: Option<Vec<u8>>, depth: Option<Vec<u8>>) -> Form {
     let mut form = Form::new().part(
         "meta",
-        Part::text(meta.to_owned()).mime_str("application/json").unwrap(),
+        Part::text(meta.to_owned())
+            .mime_str("application/json")
+            .unwrap(),
     );
     if let Some(b) = rgb {
         form = form.part(
@@ -148,10 +147,19 @@ impl TestApp {
         let resp = self
             .post_form(
                 id,
-                frame_form(&meta(stamp, x), Some(rgb_png(80, 60)), Some(depth_png16(80, 60))),
+                frame_form(
+                    &meta(stamp, x),
+                    Some(rgb_png(80, 60)),
+                    Some(depth_png16(80, 60)),
+                ),
             )
             .await;
-        assert_eq!(resp.status(), StatusCode::OK, "{}", resp.text().await.unwrap());
+        assert_eq!(
+            resp.status(),
+            StatusCode::OK,
+            "{}",
+            resp.text().await.unwrap()
+        );
         resp.json().await.unwrap()
     }
 

@@ -26,7 +26,15 @@ async fn the_served_document_matches_openapi_yaml() {
         "the served OpenAPI document differs from openapi/openapi.yaml; \
          rerun with DIKSLAM_BLESS_OPENAPI=1 if the change is intended"
     );
-    for path in ["/v1/sessions", "/v1/sessions/{id}/frames", "/v1/maps/{id}", "/metrics"] {
-        assert!(served.paths.paths.contains_key(path), "{path} is not documented");
+    for path in [
+        "/v1/sessions",
+        "/v1/sessions/{id}/frames",
+        "/v1/maps/{id}",
+        "/metrics",
+    ] {
+        assert!(
+            served.paths.paths.contains_key(path),
+            "{path} is not documented"
+        );
     }
 }

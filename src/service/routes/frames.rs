@@ -107,10 +107,7 @@ async fn post_odometry(
         return Err(ApiError::invalid("odometry", "is required"));
     };
     if meta.scan.is_some() {
-        return Err(ApiError::invalid(
-            "scan",
-            "send scans as frames to /frames",
-        ));
+        return Err(ApiError::invalid("scan", "send scans as frames to /frames"));
     }
     let frame = Frame::odometry_only(meta.stamp, odometry)?;
     Ok(Json(handle.submit(frame).await?))

@@ -2,14 +2,14 @@
 
 use crate::service::body::JsonBody;
 use crate::service::error::{ApiError, Problem};
-use crate::service::maps::export_map;
+use crate::service::maps::{export_map, occupancy_map, render, save_exported};
 use crate::service::state::AppState;
-use crate::service::wire::{MapInfo, SaveMap};
-use crate::store::{MapId, NewReferenceMap};
+use crate::service::wire::{FormatQuery, MapInfo, SaveMap};
+use crate::store::MapId;
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
-use axum::response::IntoResponse;
+use axum::response::{IntoResponse, Response};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
@@ -20,6 +20,36 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(save_map))
         .routes(routes!(list_maps))
         .routes(routes!(get_map, delete_map))
+        .routes(routes!(get_map_image))
+}
+
+/// A reference map's grid: `png` (default), `pgm`, ROS `yaml` or `json`.
+#[utoipa::path(
+    get, path = "/v1/maps/{id}/image", tag = "maps",
+    params(("id" = String, Path, description = "Map id"), FormatQuery),
+    responses(
+        (status = 200, description = "The grid",
+         content((String = "image/png"), (String = "image/x-portable-graymap"), (String = "application/yaml"), (Object = "application/json"))),
+        (status = 404, description = "Unknown map", body = Problem, content_type = PROBLEMS),
+        (status = 422, description = "Unknown format", body = Problem, content_type = PROBLEMS),
+    )
+)]
+async fn get_map_image(
+    State(app): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<FormatQuery>,
+) -> Result<Response, ApiError> {
+    let stored = app
+        .store()
+        .map(parse_map_id(&id)?)
+        .await?
+        .ok_or(ApiError::MapNotFound(id))?;
+    tokio::task::spawn_blocking(move || {
+        let map = occupancy_map(stored.grid)?;
+        render(&map, Some(q.format.as_deref().unwrap_or("png")))
+    })
+    .await
+    .map_err(|e| ApiError::Internal(e.to_string()))?
 }
 
 fn parse_map_id(id: &str) -> Result<MapId, ApiError> {
@@ -45,15 +75,8 @@ async fn save_map(
     let handle = app.live(&id).await?;
     let exported = handle.with(|s| export_map(s)).await??;
     let record = app.record(&id).await?;
-    let map = NewReferenceMap {
-        id: MapId::new_random(),
-        name: req.name.unwrap_or_else(|| record.name.clone()),
-        source_session_id: Some(record.id),
-        grid: exported.grid,
-        keyframes: exported.keyframes,
-        metadata_json: exported.metadata.to_string(),
-    };
-    let summary = app.store().save_map(&map).await?;
+    let name = req.name.unwrap_or_else(|| record.name.clone());
+    let summary = save_exported(app.store(), record.id, exported, name).await?;
     Ok((
         StatusCode::CREATED,
         [(header::LOCATION, format!("/v1/maps/{}", summary.id))],

@@ -2,6 +2,7 @@
 
 pub mod frames;
 pub mod health;
+pub mod live;
 pub mod maps;
 pub mod reads;
 pub mod sessions;

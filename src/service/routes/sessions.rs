@@ -3,11 +3,11 @@
 use crate::service::actor::SessionHandle;
 use crate::service::body::JsonBody;
 use crate::service::error::{ApiError, Problem};
-use crate::service::maps::save_session_map;
+use crate::service::maps::{reference_map, save_session_map};
 use crate::service::session_config;
 use crate::service::state::AppState;
 use crate::service::wire::{CloseQuery, Closed, CreateSession, SessionInfo};
-use crate::slam::{Session, SlamError};
+use crate::slam::{ReferenceMap, Session, SlamError};
 use crate::store::{MapId, SessionId};
 use axum::Json;
 use axum::extract::{Path, Query, State};
@@ -41,7 +41,9 @@ async fn create_session(
     let (config, mode) = session_config::resolve(&req)?;
     let reference_map_id = match &req.reference_map_id {
         Some(raw) => {
-            let id: MapId = raw.parse().map_err(|_| ApiError::MapNotFound(raw.clone()))?;
+            let id: MapId = raw
+                .parse()
+                .map_err(|_| ApiError::MapNotFound(raw.clone()))?;
             if app.store().map_summary(id).await?.is_none() {
                 return Err(ApiError::MapNotFound(raw.clone()));
             }
@@ -63,10 +65,16 @@ async fn create_session(
     }
     let config_json =
         serde_json::to_string(&config).map_err(|e| ApiError::Internal(e.to_string()))?;
-    let session = tokio::task::spawn_blocking(move || Session::new(config))
-        .await
-        .map_err(|e| ApiError::Internal(e.to_string()))?
-        .map_err(config_error)?;
+    let maps = reference_maps(&app, &mode, reference_map_id).await?;
+    let session = tokio::task::spawn_blocking(move || {
+        let mut session = Session::new(config).map_err(config_error)?;
+        for (id, map) in maps {
+            session.add_reference_map(id, map).map_err(ApiError::from)?;
+        }
+        Ok::<_, ApiError>(session)
+    })
+    .await
+    .map_err(|e| ApiError::Internal(e.to_string()))??;
     let id = SessionId::new_random();
     let name = req.name.clone().unwrap_or_else(|| "session".into());
     let record = app
@@ -100,11 +108,37 @@ fn config_error(e: SlamError) -> ApiError {
             field: format!("config.{}", s.field()),
             detail: s.to_string(),
         },
-        other => ApiError::InvalidConfig {
-            field: "config".into(),
-            detail: other.to_string(),
+        other => match ApiError::from(other) {
+            e @ ApiError::InvalidConfig { .. } => e,
+            e => ApiError::InvalidConfig {
+                field: "config".into(),
+                detail: e.problem().detail,
+            },
         },
     }
+}
+
+/// The stored maps a new session relocalises against: the chosen one in `localization` mode,
+/// every stored map otherwise (for `auto`, and for recovery after a kidnap).
+async fn reference_maps(
+    app: &AppState,
+    mode: &str,
+    chosen: Option<MapId>,
+) -> Result<Vec<(String, ReferenceMap)>, ApiError> {
+    let ids: Vec<MapId> = match (mode, chosen) {
+        ("localization", Some(id)) => vec![id],
+        _ => app.store().maps().await?.iter().map(|m| m.id).collect(),
+    };
+    let mut out = Vec::with_capacity(ids.len());
+    for id in ids {
+        if let Some(stored) = app.store().map(id).await? {
+            if stored.keyframes.is_empty() {
+                continue;
+            }
+            out.push((id.to_string(), reference_map(stored)?));
+        }
+    }
+    Ok(out)
 }
 
 /// Every session this server has seen, live or not, oldest first.

@@ -1,0 +1,165 @@
+//! Load benchmark (a measurement, not a test): N concurrent sessions each post 320×240 RGB-D
+//! frames at a fixed rate for a bounded time against a server on loopback; prints p50/p99
+//! frame latency, the frames per second sustained, and refusals.
+//!
+//! cargo run --release --example load -- [--sessions 8] [--hz 10] [--seconds 20] [--url URL]
+//! Without --url it starts the server in-process on a free port with a fresh database.
+
+use dikslam::config::Config;
+use dikslam::geometry::CameraIntrinsics;
+use dikslam::sensors::{DepthImage, Frame, Odometry, RgbImage, SensorConfig};
+use dikslam::service::Application;
+use dikslam::service::client::{Client, ClientError, EncodedFrame};
+use serde_json::json;
+use std::time::{Duration, Instant};
+
+struct Args {
+    sessions: usize,
+    hz: f64,
+    seconds: f64,
+    url: Option<String>,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        sessions: 8,
+        hz: 10.0,
+        seconds: 20.0,
+        url: None,
+    };
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    for pair in argv.chunks(2) {
+        let v = pair.get(1).cloned().unwrap_or_default();
+        match pair[0].as_str() {
+            "--sessions" => a.sessions = v.parse().unwrap_or(a.sessions),
+            "--hz" => a.hz = v.parse().unwrap_or(a.hz),
+            "--seconds" => a.seconds = v.parse().unwrap_or(a.seconds),
+            "--url" => a.url = Some(v),
+            other => eprintln!("ignoring {other}"),
+        }
+    }
+    a
+}
+
+/// A 320×240 RGB-D frame of a room-like scene at stamp `t`, moving 0.3 m/s forward.
+fn frame(t: f64, sensors: &SensorConfig) -> EncodedFrame {
+    let (w, h) = (sensors.camera.width, sensors.camera.height);
+    let rgb = RgbImage::from_fn(w, h, |x, y| {
+        image::Rgb([
+            (x % 256) as u8,
+            (y % 256) as u8,
+            ((x / 8 + y / 8) % 2 * 200) as u8,
+        ])
+    });
+    let raw: Vec<u16> = (0..w * h)
+        .map(|i| {
+            let u = f64::from(i % w) / f64::from(w);
+            // A wall 3 m ahead with a pillar nearer in the middle third.
+            let z = if (0.33..0.66).contains(&u) {
+                1.8
+            } else {
+                3.0 - 0.5 * u
+            };
+            (z * f64::from(sensors.depth_scale)) as u16
+        })
+        .collect();
+    let depth = DepthImage::new(w, h, raw, sensors.depth_scale).expect("depth size");
+    let odo = Odometry::new(0.3 * t, 0.0, 0.0).expect("finite odometry");
+    let f = Frame::new(t, Some(odo), Some(rgb), Some(depth), None, sensors).expect("frame");
+    EncodedFrame::from_frame(&f).expect("encodable")
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    let a = args();
+    let _dir;
+    let base = match &a.url {
+        Some(u) => u.clone(),
+        None => {
+            let dir = tempfile::tempdir()?;
+            let mut config = Config::default();
+            config.server.bind = ([127, 0, 0, 1], 0).into();
+            config.store.db_path = dir.path().join("load.db");
+            config.server.max_sessions = a.sessions.max(1) + 4;
+            let app = Application::build(&config).await?;
+            let addr = app.local_addr()?;
+            tokio::spawn(app.run_until(std::future::pending()));
+            _dir = dir;
+            format!("http://{addr}")
+        }
+    };
+    let sensors = SensorConfig {
+        camera: CameraIntrinsics::kinect_320x240(),
+        ..SensorConfig::default()
+    };
+    let period = Duration::from_secs_f64(1.0 / a.hz);
+    let frames_per_session = (a.seconds * a.hz).round() as usize;
+    let encoded: Vec<EncodedFrame> = (0..frames_per_session)
+        .map(|i| frame(i as f64 / a.hz, &sensors))
+        .collect();
+    let frame_bytes = encoded[0].rgb_png.as_ref().map_or(0, Vec::len)
+        + encoded[0].depth_png.as_ref().map_or(0, Vec::len);
+    println!(
+        "{} sessions × {} Hz × {} s of 320×240 RGB-D ({} kB per frame) against {base}",
+        a.sessions,
+        a.hz,
+        a.seconds,
+        frame_bytes / 1024
+    );
+    let client = Client::new(base);
+    let encoded = std::sync::Arc::new(encoded);
+    let started = Instant::now();
+    let mut tasks = Vec::new();
+    for s in 0..a.sessions {
+        let client = client.clone();
+        let encoded = encoded.clone();
+        let body = json!({"name": format!("load-{s}"), "config": {"sensors": sensors, "seed": s}});
+        tasks.push(tokio::spawn(async move {
+            let session = client.create_session(&body).await?;
+            let mut latencies_ms = Vec::new();
+            let (mut refused, mut failed) = (0usize, 0usize);
+            let mut tick = tokio::time::interval(period);
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+            for f in encoded.iter() {
+                tick.tick().await;
+                let t0 = Instant::now();
+                match client.post_frame(&session.id, f).await {
+                    Ok(_) => latencies_ms.push(t0.elapsed().as_secs_f64() * 1e3),
+                    Err(ClientError::Refused(p)) if p.status == 429 => refused += 1,
+                    Err(e) => {
+                        failed += 1;
+                        eprintln!("session {s}: {e}");
+                    }
+                }
+            }
+            anyhow::Ok((latencies_ms, refused, failed))
+        }));
+    }
+    let mut all = Vec::new();
+    let (mut refused, mut failed) = (0, 0);
+    for t in tasks {
+        let (l, r, f) = t.await??;
+        all.extend(l);
+        refused += r;
+        failed += f;
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    all.sort_by(f64::total_cmp);
+    let pct = |p: f64| all[((all.len() as f64 - 1.0) * p).round() as usize];
+    if all.is_empty() {
+        anyhow::bail!("no frame was accepted");
+    }
+    println!(
+        "accepted {} frames in {elapsed:.1} s = {:.1} fps sustained; refused (429) {refused}, failed {failed}",
+        all.len(),
+        all.len() as f64 / elapsed
+    );
+    println!(
+        "latency ms: p50 {:.1}  p90 {:.1}  p99 {:.1}  max {:.1}",
+        pct(0.5),
+        pct(0.9),
+        pct(0.99),
+        all[all.len() - 1]
+    );
+    Ok(())
+}
