@@ -4,4 +4,5 @@
 
 pub mod geometry;
 pub mod sensors;
+pub mod sim;
 pub mod slam;

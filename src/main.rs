@@ -19,10 +19,13 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Simulate the built-in building (or a world file) and write a dataset folder.
+    Sim(cli::sim::SimArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Sim(args) => cli::sim::run(args),
     }
 }

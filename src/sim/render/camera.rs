@@ -1,0 +1,264 @@
+//! The RGB-D camera: one ray per pixel through the pinhole. For a level camera (no pitch, no
+//! roll) every pixel of a column shares one horizontal direction, so the 2-D crossings are
+//! found once per column and each row only solves for its height (floor and ceiling by plane
+//! intersection); a tilted camera casts per pixel. Depth is the optical-axis distance `z`.
+
+use super::lighting::{Lighting, Shade, shade};
+use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
+use crate::geometry::{CameraIntrinsics, Pose3};
+
+/// Farthest horizontal distance a camera ray is followed, metres.
+const MAX_RANGE_M: f64 = 30.0;
+/// Half size of the bright lamp panel on the ceiling, metres.
+const LAMP_PANEL_M: f64 = 0.3;
+
+/// One rendered view before sensor noise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    pub width: u32,
+    pub height: u32,
+    /// RGB, row-major.
+    pub rgb: Vec<u8>,
+    /// Exact depth along the optical axis, metres; 0 where nothing reflects (glass, no hit).
+    pub depth_m: Vec<f32>,
+    /// |cos| of the angle between the ray and the surface normal (for grazing dropouts).
+    pub cos_incidence: Vec<f32>,
+    /// 255 where the shadow mask is set (see `lighting`).
+    pub shadow: Vec<u8>,
+    /// 255 where the highlight mask is set.
+    pub highlight: Vec<u8>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Surf {
+    Floor,
+    Ceiling,
+    Wall {
+        wi: u32,
+        hit: Hit2,
+        surface: WallSurface,
+    },
+    Side {
+        pi: u32,
+        hit: Hit2,
+    },
+    Cap {
+        pi: u32,
+        top: bool,
+    },
+}
+
+/// The first surface along a ray with horizontal crossings `hits` (sorted), starting at height
+/// `cz` and rising `k` metres per horizontal metre. Returns the horizontal distance too.
+fn first_surface(scene: &Scene, hits: &[Hit2], cz: f64, k: f64) -> Option<(f64, Surf)> {
+    let r_floor = if k < 0.0 { -cz / k } else { f64::INFINITY };
+    let r_ceil = if k > 0.0 {
+        (scene.ceiling - cz) / k
+    } else {
+        f64::INFINITY
+    };
+    let (r_plane, plane) = if r_floor < r_ceil {
+        (r_floor, Surf::Floor)
+    } else {
+        (r_ceil, Surf::Ceiling)
+    };
+    for h in hits {
+        if h.r_in >= r_plane {
+            break;
+        }
+        let z = cz + k * h.r_in;
+        match h.prim {
+            Prim::Wall(i) => {
+                let surface = scene.walls[i as usize].surface_at(h.s, z);
+                if surface != WallSurface::Gap {
+                    return Some((
+                        h.r_in,
+                        Surf::Wall {
+                            wi: i,
+                            hit: *h,
+                            surface,
+                        },
+                    ));
+                }
+            }
+            Prim::Part(i) => {
+                let part = &scene.parts[i as usize];
+                if z >= part.z0 && z <= part.z1 {
+                    return Some((h.r_in, Surf::Side { pi: i, hit: *h }));
+                }
+                if z > part.z1 && k < 0.0 {
+                    let r = (part.z1 - cz) / k;
+                    if r <= h.r_out {
+                        return Some((r, Surf::Cap { pi: i, top: true }));
+                    }
+                } else if z < part.z0 && k > 0.0 {
+                    let r = (part.z0 - cz) / k;
+                    if r <= h.r_out {
+                        return Some((r, Surf::Cap { pi: i, top: false }));
+                    }
+                }
+            }
+        }
+    }
+    r_plane.is_finite().then_some((r_plane, plane))
+}
+
+/// Renders the view of a camera at `pose` (camera-to-world, optical frame x right, y down).
+pub fn render(
+    scene: &Scene,
+    lighting: &Lighting,
+    pose: &Pose3,
+    cam: &CameraIntrinsics,
+    scratch: &mut Scratch,
+) -> View {
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let mut view = View {
+        width: cam.width,
+        height: cam.height,
+        rgb: vec![0; w * h * 3],
+        depth_m: vec![0.0; w * h],
+        cos_incidence: vec![0.0; w * h],
+        shadow: vec![0; w * h],
+        highlight: vec![0; w * h],
+    };
+    let r = pose.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    let c = [pose.translation.x, pose.translation.y, pose.translation.z];
+    let level = m[(0, 1)].abs() < 1e-12 && m[(1, 1)].abs() < 1e-12;
+    let dir = |u: usize, v: usize| -> [f64; 3] {
+        let xn = (u as f64 - cam.cx) / cam.fx;
+        let yn = (v as f64 - cam.cy) / cam.fy;
+        [
+            m[(0, 0)] * xn + m[(0, 1)] * yn + m[(0, 2)],
+            m[(1, 0)] * xn + m[(1, 1)] * yn + m[(1, 2)],
+            m[(2, 0)] * xn + m[(2, 1)] * yn + m[(2, 2)],
+        ]
+    };
+    for u in 0..w {
+        let mut column_ready = false;
+        for v in 0..h {
+            let d = dir(u, v);
+            let hn = d[0].hypot(d[1]);
+            if hn < 1e-9 {
+                continue;
+            }
+            let u2 = [d[0] / hn, d[1] / hn];
+            if !(level && column_ready) {
+                scene.collect_hits([c[0], c[1]], u2, MAX_RANGE_M, scratch);
+                column_ready = true;
+            }
+            let hits = std::mem::take(&mut scratch.hits);
+            let k = d[2] / hn;
+            let found = first_surface(scene, &hits, c[2], k);
+            scratch.hits = hits;
+            let Some((rh, surf)) = found else { continue };
+            let t = rh / hn;
+            let p = [c[0] + t * d[0], c[1] + t * d[1], c[2] + t * d[2]];
+            let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let view_dir = [-d[0] / dn, -d[1] / dn, -d[2] / dn];
+            let (shade_out, depth_ok, normal) =
+                shade_surface(scene, lighting, surf, p, view_dir, scratch);
+            let idx = v * w + u;
+            let cos = normal[0] * view_dir[0] + normal[1] * view_dir[1] + normal[2] * view_dir[2];
+            if depth_ok {
+                view.depth_m[idx] = t as f32;
+            }
+            view.cos_incidence[idx] = cos.abs() as f32;
+            for ch in 0..3 {
+                view.rgb[idx * 3 + ch] = (shade_out.rgb[ch].clamp(0.0, 1.0) * 255.0).round() as u8;
+            }
+            view.shadow[idx] = if shade_out.shadow { 255 } else { 0 };
+            view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
+        }
+    }
+    view
+}
+
+/// Colour, whether the depth sensor sees the surface, and the surface normal.
+fn shade_surface(
+    scene: &Scene,
+    lighting: &Lighting,
+    surf: Surf,
+    p: [f64; 3],
+    view: [f64; 3],
+    scratch: &mut Scratch,
+) -> (Shade, bool, [f64; 3]) {
+    let emissive = |rgb: [f32; 3]| Shade {
+        rgb,
+        shadow: false,
+        highlight: false,
+    };
+    let (mat_idx, uv, salt, n) = match surf {
+        Surf::Floor => {
+            let (floor, _) = scene.zone_materials(p[0], p[1]);
+            (floor, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
+        }
+        Surf::Ceiling => {
+            let (_, ceiling) = scene.zone_materials(p[0], p[1]);
+            let n = [0.0, 0.0, -1.0];
+            let lamp_here = lighting.lamps_on
+                && scene.grid.cell_of(p[0], p[1]).is_some_and(|cell| {
+                    scene.grid.lamps[cell].iter().any(|&li| {
+                        let l = &scene.lamps[li as usize];
+                        (l.pos[0] - p[0]).abs() < LAMP_PANEL_M
+                            && (l.pos[1] - p[1]).abs() < LAMP_PANEL_M
+                    })
+                });
+            if lamp_here {
+                return (emissive([0.98, 0.98, 0.95]), true, n);
+            }
+            (ceiling, (p[0], p[1]), 13, n)
+        }
+        Surf::Wall { wi, hit, surface } => {
+            let wall = &scene.walls[wi as usize];
+            let n = [hit.normal[0], hit.normal[1], 0.0];
+            match surface {
+                WallSurface::Window(m) => {
+                    let a = scene.materials[m as usize].albedo;
+                    return (emissive(a), false, n);
+                }
+                WallSurface::ClosedDoor(m) => (m, (hit.s, p[2]), u64::from(wi) * 2 + 1, n),
+                _ => (
+                    wall.material_at(hit.s, p[2], hit.left),
+                    (hit.s, p[2]),
+                    u64::from(wi) * 2 + u64::from(hit.left),
+                    n,
+                ),
+            }
+        }
+        Surf::Side { pi, hit } => {
+            let part = &scene.parts[pi as usize];
+            (
+                part.material,
+                (hit.s, p[2]),
+                u64::from(part.object_id) * 3,
+                [hit.normal[0], hit.normal[1], 0.0],
+            )
+        }
+        Surf::Cap { pi, top } => {
+            let part = &scene.parts[pi as usize];
+            let n = if top {
+                [0.0, 0.0, 1.0]
+            } else {
+                [0.0, 0.0, -1.0]
+            };
+            (
+                part.material,
+                (p[0], p[1]),
+                u64::from(part.object_id) * 3 + 1,
+                n,
+            )
+        }
+    };
+    let mat = &scene.materials[mat_idx as usize];
+    let albedo = mat.albedo_at(
+        uv.0,
+        uv.1,
+        salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ u64::from(mat_idx),
+    );
+    (
+        shade(scene, lighting, p, n, view, mat, albedo, scratch),
+        true,
+        n,
+    )
+}

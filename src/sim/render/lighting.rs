@@ -1,0 +1,313 @@
+//! Lighting: ambient, ceiling lamps and the sun through windows, with hard shadows (one shadow
+//! ray per light) and Blinn-Phong highlights, plus the ground-truth masks.
+//!
+//! **Shadow mask.** A pixel is in the shadow mask when at least [`SHADOW_FRACTION`] of the
+//! direct light that would reach its surface point is blocked by an occluder. A light "would
+//! reach" the point when the surface faces it, the point is within its range, and its path is
+//! open through the light's own structure: for a lamp, no wall stands between them (walls
+//! bound a lamp's room; objects are the occluders); for the sun, the ray towards the sun leaves
+//! the building through an exterior wall's window or gap before it meets the ceiling (exterior
+//! walls and the ceiling shape the sun patch; objects, interior walls and closed doors are the
+//! occluders). So the mask is "light that the room's own layout lets in, taken away by
+//! something standing in its way" — the dark patch beside a lit patch that the §3 filter hunts.
+//!
+//! **Highlight mask.** A pixel is in the highlight mask when the specular (Blinn-Phong) term it
+//! receives, added equally to all three channels on a 0–1 scale, is at least
+//! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels): a shift towards white that the §4 filter's
+//! dark channel sees.
+
+use super::scene::{Prim, Scene, Scratch, WallSurface};
+use super::texture::MaterialR;
+use serde::{Deserialize, Serialize};
+
+/// Fraction of the would-be direct light that must be blocked for the shadow mask.
+pub const SHADOW_FRACTION: f64 = 0.3;
+/// Specular term (0–1 scale, per channel) from which a pixel is in the highlight mask.
+pub const HIGHLIGHT_THRESHOLD: f32 = 0.2;
+/// Irradiance of the sun on a surface facing it, in ambient units.
+pub const SUN_INTENSITY: f64 = 1.1;
+/// Specular reflections of small bright sources are brighter than their diffuse light.
+const SPEC_GAIN: f64 = 3.0;
+/// Offset of shadow-ray origins along the normal, against self-intersection.
+const RAY_EPS: f64 = 1e-4;
+
+/// Where the sun stands: compass azimuth (degrees clockwise from north, +y) and elevation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SunPosition {
+    pub azimuth_deg: f64,
+    pub elevation_deg: f64,
+}
+
+impl SunPosition {
+    /// A simple day: sunrise in the east at 6 h, 50° high in the south at noon, sunset in the
+    /// west at 18 h. `None` outside daylight.
+    pub fn at_time_of_day(hours: f64) -> Option<Self> {
+        let phase = (hours - 6.0) / 12.0;
+        if !(phase > 0.0 && phase < 1.0) {
+            return None;
+        }
+        Some(Self {
+            azimuth_deg: 90.0 + 180.0 * phase,
+            elevation_deg: 50.0 * (std::f64::consts::PI * phase).sin(),
+        })
+    }
+
+    /// Unit vector from a surface towards the sun (x east, y north, z up).
+    pub fn direction(&self) -> [f64; 3] {
+        let (az, el) = (
+            self.azimuth_deg.to_radians(),
+            self.elevation_deg.to_radians(),
+        );
+        [az.sin() * el.cos(), az.cos() * el.cos(), el.sin()]
+    }
+}
+
+/// The lights of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lighting {
+    pub sun: Option<SunPosition>,
+    pub lamps_on: bool,
+}
+
+/// The shaded colour of one surface point and its mask bits.
+#[derive(Debug, Clone, Copy)]
+pub struct Shade {
+    pub rgb: [f32; 3],
+    pub shadow: bool,
+    pub highlight: bool,
+}
+
+/// Whether the path from a point to a light is open, and what blocks it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Path {
+    /// The light's structure keeps it out (a wall for lamps, the shell for the sun).
+    NotReached,
+    Lit,
+    /// It would reach the point, but an occluder blocks it.
+    Occluded,
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let n = dot(a, a).sqrt();
+    if n > 0.0 { a.map(|v| v / n) } else { a }
+}
+
+/// Traces from `p` to the lamp at `l`: walls decide reach, objects occlude.
+pub fn lamp_path(scene: &Scene, p: [f64; 3], l: [f64; 3], scratch: &mut Scratch) -> Path {
+    let dxy = [l[0] - p[0], l[1] - p[1]];
+    let rh = dxy[0].hypot(dxy[1]);
+    if rh < 1e-6 {
+        let inside = scene
+            .parts
+            .iter()
+            .any(|part| part.z1 > p[2] && part.z0 < l[2] && contains(&part.shape, p));
+        return if inside { Path::Occluded } else { Path::Lit };
+    }
+    let u = [dxy[0] / rh, dxy[1] / rh];
+    let k = (l[2] - p[2]) / rh;
+    let mut wall = false;
+    let mut object = false;
+    scene.cast2([p[0], p[1]], u, rh, scratch, &mut |h, _| {
+        let Some(h) = h else { return true };
+        match h.prim {
+            Prim::Wall(i) => {
+                if h.r_in < rh {
+                    let z = p[2] + k * h.r_in;
+                    if scene.walls[i as usize].surface_at(h.s, z) != WallSurface::Gap {
+                        wall = true;
+                        return false;
+                    }
+                }
+            }
+            Prim::Part(i) => {
+                if !object && blocks_part(scene, i, p[2], k, h.r_in, h.r_out, rh) {
+                    object = true;
+                }
+            }
+        }
+        true
+    });
+    if wall {
+        Path::NotReached
+    } else if object {
+        Path::Occluded
+    } else {
+        Path::Lit
+    }
+}
+
+/// Traces from `p` towards the sun: the first exterior-wall crossing below the ceiling decides
+/// reach (window or gap: reached; solid: not), objects and interior walls before it occlude.
+pub fn sun_path(scene: &Scene, p: [f64; 3], s: [f64; 3], scratch: &mut Scratch) -> Path {
+    let sh = s[0].hypot(s[1]);
+    if s[2] <= 0.0 || sh < 1e-9 {
+        return Path::NotReached;
+    }
+    let u = [s[0] / sh, s[1] / sh];
+    let k = s[2] / sh;
+    let r_max = (scene.ceiling - p[2]) / k;
+    let mut exit: Option<(f64, bool)> = None;
+    let mut occluded_at = f64::INFINITY;
+    scene.cast2([p[0], p[1]], u, r_max, scratch, &mut |h, r_exit| {
+        let Some(h) = h else {
+            return exit.is_none_or(|(r, _)| r > r_exit);
+        };
+        if h.r_in > r_max {
+            return true;
+        }
+        match h.prim {
+            Prim::Wall(i) => {
+                let w = &scene.walls[i as usize];
+                let z = p[2] + k * h.r_in;
+                let surf = w.surface_at(h.s, z);
+                if w.exterior {
+                    let open = matches!(surf, WallSurface::Gap | WallSurface::Window(_));
+                    if exit.is_none_or(|(r, _)| h.r_in < r) {
+                        exit = Some((h.r_in, open));
+                    }
+                } else if matches!(surf, WallSurface::Solid | WallSurface::ClosedDoor(_)) {
+                    occluded_at = occluded_at.min(h.r_in);
+                }
+            }
+            Prim::Part(i) => {
+                if blocks_part(scene, i, p[2], k, h.r_in, h.r_out, r_max) {
+                    occluded_at = occluded_at.min(h.r_in.max(0.0));
+                }
+            }
+        }
+        true
+    });
+    match exit {
+        Some((r, true)) if occluded_at < r => Path::Occluded,
+        Some((_, true)) => Path::Lit,
+        _ => Path::NotReached,
+    }
+}
+
+fn contains(shape: &super::scene::Shape, p: [f64; 3]) -> bool {
+    match *shape {
+        super::scene::Shape::Rect { c, ex, hx, hy } => {
+            let d = [p[0] - c[0], p[1] - c[1]];
+            let lx = d[0] * ex[0] + d[1] * ex[1];
+            let ly = -d[0] * ex[1] + d[1] * ex[0];
+            lx.abs() <= hx && ly.abs() <= hy
+        }
+        super::scene::Shape::Circle { c, r } => (p[0] - c[0]).hypot(p[1] - c[1]) <= r,
+    }
+}
+
+/// Whether the ray z(r) = z0 + k·r crosses part `i` between its 2-D entry and exit.
+fn blocks_part(scene: &Scene, i: u32, z0: f64, k: f64, r_in: f64, r_out: f64, r_max: f64) -> bool {
+    let part = &scene.parts[i as usize];
+    let a = r_in.max(1e-9);
+    let b = r_out.min(r_max);
+    if b < a {
+        return false;
+    }
+    let (za, zb) = (z0 + k * a, z0 + k * b);
+    za.min(zb) <= part.z1 && za.max(zb) >= part.z0
+}
+
+/// Shades a surface point `p` with unit normal `n`, seen along unit `view` (towards the camera).
+pub fn shade(
+    scene: &Scene,
+    lighting: &Lighting,
+    p: [f64; 3],
+    n: [f64; 3],
+    view: [f64; 3],
+    mat: &MaterialR,
+    albedo: [f32; 3],
+    scratch: &mut Scratch,
+) -> Shade {
+    let origin = [
+        p[0] + n[0] * RAY_EPS,
+        p[1] + n[1] * RAY_EPS,
+        p[2] + n[2] * RAY_EPS,
+    ];
+    let mut received = scene.ambient;
+    let mut blocked = 0.0;
+    let mut spec = 0.0f64;
+    let glossy = mat.specular > 0.0;
+    let mut add_spec = |l: [f64; 3], strength: f64| {
+        if glossy {
+            let h = normalize([l[0] + view[0], l[1] + view[1], l[2] + view[2]]);
+            let nh = dot(n, h).max(0.0);
+            spec +=
+                f64::from(mat.specular) * nh.powf(f64::from(mat.shininess)) * SPEC_GAIN * strength;
+        }
+    };
+    if lighting.lamps_on
+        && let Some(cell) = scene.grid.cell_of(p[0], p[1])
+    {
+        for &li in &scene.grid.lamps[cell] {
+            let lamp = &scene.lamps[li as usize];
+            let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
+            let dist2 = dot(d, d);
+            let dist = dist2.sqrt();
+            if dist >= lamp.range || dist < 1e-6 {
+                continue;
+            }
+            let l = d.map(|v| v / dist);
+            let nl = dot(n, l);
+            let down = l[2];
+            if nl <= 0.0 || down <= 0.0 {
+                continue;
+            }
+            let x = dist / lamp.range;
+            let fade = (1.0 - x * x * x * x).powi(2);
+            let strength = lamp.intensity * down * fade / (1.0 + dist2);
+            let e = strength * nl;
+            match lamp_path(scene, origin, lamp.pos, scratch) {
+                Path::Lit => {
+                    received += e;
+                    add_spec(l, strength);
+                }
+                Path::Occluded => blocked += e,
+                Path::NotReached => {}
+            }
+        }
+    }
+    if let Some(sun) = lighting.sun {
+        let s = sun.direction();
+        let ns = dot(n, s);
+        if ns > 0.0 {
+            let e = SUN_INTENSITY * ns;
+            match sun_path(scene, origin, s, scratch) {
+                Path::Lit => {
+                    received += e;
+                    add_spec(s, SUN_INTENSITY);
+                }
+                Path::Occluded => blocked += e,
+                Path::NotReached => {}
+            }
+        }
+    }
+    let total = received + blocked;
+    let shadow = total > 0.0 && blocked >= SHADOW_FRACTION * total;
+    let spec = spec as f32;
+    let e = received as f32;
+    let rgb = tone(albedo.map(|a| a * e));
+    Shade {
+        rgb: rgb.map(|c| c + spec),
+        shadow,
+        highlight: spec >= HIGHLIGHT_THRESHOLD,
+    }
+}
+
+/// Compresses bright diffuse colours smoothly towards 1 with one factor for all channels, so a
+/// sunlit patch keeps its hue instead of clipping to white.
+fn tone(c: [f32; 3]) -> [f32; 3] {
+    const KNEE: f32 = 0.85;
+    let m = c[0].max(c[1]).max(c[2]);
+    if m <= KNEE {
+        return c;
+    }
+    let over = (m - KNEE) / (1.0 - KNEE);
+    let target = KNEE + (1.0 - KNEE) * (1.0 - (-over).exp());
+    let k = target / m;
+    c.map(|v| v * k)
+}

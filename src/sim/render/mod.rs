@@ -1,0 +1,12 @@
+//! Ray-cast rendering of the 2.5-D world: the compiled scene, materials, lighting with hard
+//! shadows and highlights, the RGB-D camera and the 2-D lidar.
+
+pub mod camera;
+pub mod lidar;
+pub mod lighting;
+pub mod scene;
+pub mod texture;
+
+pub use camera::{View, render};
+pub use lighting::{HIGHLIGHT_THRESHOLD, Lighting, SHADOW_FRACTION, SunPosition};
+pub use scene::{Scene, Scratch};

@@ -1,0 +1,145 @@
+//! Materials compiled for rendering, and their procedural patterns (tiles, paint noise,
+//! stripes, text) evaluated at surface coordinates in metres.
+
+use crate::sim::noise::mix64;
+use crate::sim::world::{Material, Pattern};
+
+#[derive(Debug, Clone, Copy)]
+pub enum PatternR {
+    Plain,
+    Noise {
+        amount: f32,
+        inv_scale: f64,
+    },
+    Tiles {
+        size: f64,
+        grout: [f32; 3],
+        jitter: f32,
+    },
+    Stripes {
+        height: f64,
+        color2: [f32; 3],
+    },
+    Text {
+        ink: [f32; 3],
+        line: f64,
+    },
+}
+
+/// A material with albedo in [0, 1].
+#[derive(Debug, Clone, Copy)]
+pub struct MaterialR {
+    pub albedo: [f32; 3],
+    pub pattern: PatternR,
+    pub specular: f32,
+    pub shininess: f32,
+}
+
+fn unit(c: [u8; 3]) -> [f32; 3] {
+    c.map(|v| f32::from(v) / 255.0)
+}
+
+impl From<&Material> for MaterialR {
+    fn from(m: &Material) -> Self {
+        let pattern = match m.pattern {
+            Pattern::Plain => PatternR::Plain,
+            Pattern::Noise { amount, scale_m } => PatternR::Noise {
+                amount: amount as f32,
+                inv_scale: 1.0 / scale_m.max(1e-3),
+            },
+            Pattern::Tiles {
+                size_m,
+                grout,
+                jitter,
+            } => PatternR::Tiles {
+                size: size_m.max(1e-3),
+                grout: unit(grout),
+                jitter: jitter as f32,
+            },
+            Pattern::Stripes { height_m, color2 } => PatternR::Stripes {
+                height: height_m.max(1e-3),
+                color2: unit(color2),
+            },
+            Pattern::Text { ink, line_m } => PatternR::Text {
+                ink: unit(ink),
+                line: line_m.max(1e-3),
+            },
+        };
+        Self {
+            albedo: unit(m.color),
+            pattern,
+            specular: m.specular as f32,
+            shininess: m.shininess as f32,
+        }
+    }
+}
+
+/// A hash of two integer lattice coordinates to [0, 1).
+fn lattice(ix: i64, iy: i64, salt: u64) -> f32 {
+    let h = mix64((ix as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (iy as u64) ^ salt);
+    (h >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Smooth value noise in [0, 1).
+fn value_noise(x: f64, y: f64, salt: u64) -> f32 {
+    let (fx, fy) = (x.floor(), y.floor());
+    let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
+    let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
+    let (ix, iy) = (fx as i64, fy as i64);
+    let a = lattice(ix, iy, salt);
+    let b = lattice(ix + 1, iy, salt);
+    let c = lattice(ix, iy + 1, salt);
+    let d = lattice(ix + 1, iy + 1, salt);
+    let top = a + (b - a) * sx;
+    let bot = c + (d - c) * sx;
+    top + (bot - top) * sy
+}
+
+fn scale(c: [f32; 3], k: f32) -> [f32; 3] {
+    c.map(|v| (v * k).clamp(0.0, 1.0))
+}
+
+impl MaterialR {
+    /// Albedo at surface coordinates (u, v) in metres; `salt` separates surfaces.
+    pub fn albedo_at(&self, u: f64, v: f64, salt: u64) -> [f32; 3] {
+        match self.pattern {
+            PatternR::Plain => self.albedo,
+            PatternR::Noise { amount, inv_scale } => {
+                let n = value_noise(u * inv_scale, v * inv_scale, salt) * 2.0 - 1.0;
+                scale(self.albedo, 1.0 + amount * n)
+            }
+            PatternR::Tiles {
+                size,
+                grout,
+                jitter,
+            } => {
+                let (gu, gv) = (u / size, v / size);
+                let (fu, fv) = (gu - gu.floor(), gv - gv.floor());
+                let g = 0.012 / size;
+                if fu < g || fv < g || fu > 1.0 - g || fv > 1.0 - g {
+                    grout
+                } else {
+                    let j = lattice(gu.floor() as i64, gv.floor() as i64, salt) * 2.0 - 1.0;
+                    scale(self.albedo, 1.0 + jitter * j)
+                }
+            }
+            PatternR::Stripes { height, color2 } => {
+                if (v / height).floor() as i64 % 2 == 0 {
+                    self.albedo
+                } else {
+                    color2
+                }
+            }
+            PatternR::Text { ink, line } => {
+                let row = v / line;
+                let in_line = row - row.floor() < 0.55;
+                let word = lattice((u / (line * 1.6)).floor() as i64, row.floor() as i64, salt);
+                if in_line && word > 0.35 {
+                    ink
+                } else {
+                    self.albedo
+                }
+            }
+        }
+    }
+}
