@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
+    Dataset(cli::dataset::DatasetArgs),
     /// Simulate the built-in building (or a world file) and write a dataset folder.
     Sim(cli::sim::SimArgs),
 }
@@ -26,6 +28,7 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Dataset(args) => cli::dataset::run(args),
         Command::Sim(args) => cli::sim::run(args),
     }
 }
