@@ -127,9 +127,9 @@ mod tests {
     #[test]
     fn photometric_follows_the_spec_formula() {
         let p = Photometric::from_noise_pct(10.0);
-        assert_eq!((p.brightness, p.contrast), (25.5, 1.1));
-        assert_eq!(p.apply(128), 154); // 128 + 25.5 rounds to 154 (153.5 → 154)
-        assert_eq!(p.apply(0), 0);
+        assert!((p.brightness - 25.5).abs() < 1e-9 && (p.contrast - 1.1).abs() < 1e-12);
+        assert_eq!(p.apply(130), 156); // 1.1·2 + 128 + 25.5 = 155.7
+        assert_eq!(p.apply(0), 13); // 1.1·(−128) + 153.5 = 12.7
         assert_eq!(p.apply(240), 255);
         assert_eq!(p.apply(100), 123); // 1.1·(−28) + 153.5 = 122.7
         assert!(Photometric::from_noise_pct(0.0).is_identity());

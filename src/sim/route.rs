@@ -127,7 +127,7 @@ impl Route {
                 "route: needs at least two waypoints".into(),
             ));
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_0a7e);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_0a7e);
         let mut pts: Vec<[f64; 2]> = waypoints.to_vec();
         pts.push(waypoints[0]);
         let first_heading = heading(pts[0], pts[1]);

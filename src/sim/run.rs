@@ -35,7 +35,9 @@ pub struct SimFrame {
 pub struct Scenario;
 
 impl Scenario {
-    /// The run of `kind` in the default world (for `sessions`: the first session).
+    /// The run of `kind` in the default world (for `sessions`: the first session). Named `new`
+    /// because a scenario exists only as the run it scripts.
+    #[allow(clippy::new_ret_no_self)]
     pub fn new(kind: ScenarioKind, opts: &SimOptions) -> Result<SimRun, SimError> {
         Self::in_world(super::default_world(), kind, opts)
     }

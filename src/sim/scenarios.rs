@@ -185,9 +185,8 @@ impl SimOptions {
         if !self.camera_mount.is_finite() {
             return bad("camera_mount must be finite");
         }
-        if !(self.rgb_noise.is_finite() && self.rgb_noise >= 0.0)
-            || !(self.lidar_sigma_m.is_finite() && self.lidar_sigma_m >= 0.0)
-        {
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        if !(non_negative(self.rgb_noise) && non_negative(self.lidar_sigma_m)) {
             return bad("noise levels must be non-negative");
         }
         if let SunSetting::TimeOfDay(h) = self.sun

@@ -3,7 +3,7 @@
 //! found once per column and each row only solves for its height (floor and ceiling by plane
 //! intersection); a tilted camera casts per pixel. Depth is the optical-axis distance `z`.
 
-use super::lighting::{Lighting, Shade, shade};
+use super::lighting::{Lighting, Shade, SurfacePoint, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
 use crate::geometry::{CameraIntrinsics, Pose3};
 
@@ -257,7 +257,14 @@ fn shade_surface(
         salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ u64::from(mat_idx),
     );
     (
-        shade(scene, lighting, p, n, view, mat, albedo, scratch),
+        shade(
+            scene,
+            lighting,
+            &SurfacePoint { p, n, view },
+            mat,
+            albedo,
+            scratch,
+        ),
         true,
         n,
     )

@@ -212,17 +212,24 @@ fn blocks_part(scene: &Scene, i: u32, z0: f64, k: f64, r_in: f64, r_out: f64, r_
     za.min(zb) <= part.z1 && za.max(zb) >= part.z0
 }
 
-/// Shades a surface point `p` with unit normal `n`, seen along unit `view` (towards the camera).
+/// A visible surface point: position, unit normal, unit direction towards the camera.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfacePoint {
+    pub p: [f64; 3],
+    pub n: [f64; 3],
+    pub view: [f64; 3],
+}
+
+/// Shades a surface point with the material `mat` whose albedo there is `albedo`.
 pub fn shade(
     scene: &Scene,
     lighting: &Lighting,
-    p: [f64; 3],
-    n: [f64; 3],
-    view: [f64; 3],
+    sp: &SurfacePoint,
     mat: &MaterialR,
     albedo: [f32; 3],
     scratch: &mut Scratch,
 ) -> Shade {
+    let SurfacePoint { p, n, view } = *sp;
     let origin = [
         p[0] + n[0] * RAY_EPS,
         p[1] + n[1] * RAY_EPS,
