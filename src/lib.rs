@@ -4,5 +4,6 @@
 
 pub mod eval;
 pub mod geometry;
+pub mod nav;
 pub mod sensors;
 pub mod slam;
