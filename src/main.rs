@@ -19,10 +19,13 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Plan a path with D* Lite on a ROS map_server map (YAML + PGM), written as JSON.
+    Plan(cli::plan::PlanArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Plan(args) => cli::plan::run(args),
     }
 }

@@ -8,12 +8,14 @@ mod edt;
 mod live;
 mod path;
 mod queue;
+mod render;
 
 pub use astar::{AStarResult, astar};
 pub use costmap::{Cell, CellClass, CostParams, Costmap, MOVES};
 pub use dstar_lite::{DStarLite, SearchStats};
 pub use live::{LivePlanner, MapUpdate, Plan};
 pub use path::PlannedPath;
+pub use render::{plan_image, plan_png};
 
 use crate::slam::MapError;
 use thiserror::Error;
