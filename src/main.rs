@@ -21,11 +21,14 @@ enum Command {
     Sensors,
     /// Plan a path with D* Lite on a ROS map_server map (YAML + PGM), written as JSON.
     Plan(cli::plan::PlanArgs),
+    /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
+    Dataset(cli::dataset::DatasetArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Dataset(args) => cli::dataset::run(args),
     }
 }
