@@ -50,6 +50,18 @@ fn bundled_logs_match_the_data_readme() {
         assert_eq!(log.time_source(), time, "{name}: time rule");
         let gaps: &[usize] = if name == "seattle" { &[26] } else { &[] };
         assert_eq!(log.intervals_without_odometry(), gaps, "{name}: gaps");
+        let frames: Vec<_> = log.frames().unwrap().collect::<Result<_, _>>().unwrap();
+        assert_eq!(frames.len(), scans, "{name}: frames");
+        let reference = log.reference_poses();
+        let same = frames
+            .iter()
+            .zip(&reference)
+            .filter(|(f, (_, r))| f.odometry.unwrap().pose == *r)
+            .count();
+        assert!(
+            same <= 1,
+            "{name}: {same} frames carry the reference pose as odometry"
+        );
         let ate = odometry_ate(&log);
         println!("{name}: raw odometry ATE {ate:.3} m (README {ate_m} m)");
         assert!(

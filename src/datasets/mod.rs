@@ -119,3 +119,48 @@ pub fn detect(path: &Path) -> Result<Format, DatasetError> {
         ),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_parse_by_name() {
+        assert_eq!("CARMEN".parse::<Format>(), Ok(Format::Carmen));
+        assert_eq!("tum".parse::<Format>(), Ok(Format::Tum));
+        assert!("rosbag".parse::<Format>().unwrap_err().contains("unknown"));
+    }
+
+    #[test]
+    fn detect_tells_carmen_files_and_tum_folders_apart() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("a.log");
+        std::fs::write(&log, "# header\nODOM 0 0 0 0 0 0 1 h 1\n").unwrap();
+        assert_eq!(detect(&log).unwrap(), Format::Carmen);
+        let other = dir.path().join("b.txt");
+        std::fs::write(&other, "hello\n").unwrap();
+        assert!(matches!(
+            detect(&other),
+            Err(DatasetError::Unsupported { .. })
+        ));
+        assert!(matches!(
+            detect(dir.path()),
+            Err(DatasetError::Unsupported { .. })
+        ));
+        std::fs::write(dir.path().join("rgb.txt"), "# none\n").unwrap();
+        assert_eq!(detect(dir.path()).unwrap(), Format::Tum);
+        assert!(matches!(
+            detect(&dir.path().join("missing")),
+            Err(DatasetError::Io { .. })
+        ));
+    }
+
+    #[test]
+    fn open_refuses_a_log_without_scans_with_a_clear_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("a.log");
+        std::fs::write(&log, "ODOM 0 0 0 0 0 0 1 h 1\n").unwrap();
+        let err = open(&log, Format::Auto).err().unwrap();
+        assert!(err.to_string().contains("no FLASER"), "{err}");
+    }
+}
