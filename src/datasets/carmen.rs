@@ -497,4 +497,25 @@ SOMETHINGNEW 1 2 3
         assert_eq!(scan_times(&[0.0, 1.0]).1, TimeSource::ScanIndex);
         assert_eq!(scan_times(&[2.0, 1.0]).1, TimeSource::ScanIndex);
     }
+
+    proptest::proptest! {
+        /// Any mix of CARMEN-looking tokens gives a log or an error, never a panic.
+        #[test]
+        fn arbitrary_lines_never_panic(lines in proptest::collection::vec(
+            proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "FLASER", "ODOM", "ROBOTLASER1", "0", "1", "2", "3", "-1", "0.5", "80", "nan", "1e309", "x",
+                ]),
+                0..16,
+            ),
+            0..12,
+        )) {
+            let text: String = lines.iter().map(|l| l.join(" ") + "\n").collect();
+            if let Ok(log) = log(&text) {
+                for k in 0..log.len() {
+                    proptest::prop_assert!(log.frame(k).is_ok());
+                }
+            }
+        }
+    }
 }

@@ -112,6 +112,9 @@ fn parse_robotlaser1(f: Vec<&str>) -> Result<LaserLine, String> {
         return Err("ROBOTLASER1 angular_resolution must be positive".into());
     }
     let n = count(Some(f[7]), "ROBOTLASER1 num_readings")?;
+    if n == 0 {
+        return Err("ROBOTLASER1 needs at least one reading".into());
+    }
     let m_at = 8 + n;
     let m = count(f.get(m_at).copied(), "ROBOTLASER1 num_remissions")?;
     let rest = m_at + 1 + m;
@@ -207,6 +210,7 @@ mod tests {
     #[test]
     fn bad_lines_say_why_and_unknown_lines_are_skipped() {
         assert!(parse_line("FLASER 3 1 2").unwrap_err().contains("needs"));
+        assert!(parse_line("ROBOTLASER1 0 -1 2 1 80 0.01 0 0 0").is_err());
         assert!(
             parse_line("FLASER 2 1 x 0 0 0 0 0 0 1 h 1")
                 .unwrap_err()
