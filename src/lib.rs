@@ -5,6 +5,7 @@
 pub mod datasets;
 pub mod eval;
 pub mod geometry;
+pub mod nav;
 pub mod sensors;
 pub mod sim;
 pub mod slam;
