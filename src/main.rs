@@ -19,10 +19,13 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Trajectory errors (ATE, RPE) with evo's options and numbers.
+    Eval(cli::eval::EvalArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Eval(args) => cli::eval::run(args),
     }
 }

@@ -1,3 +1,4 @@
 //! One file per subcommand: argument parsing and printing; the work happens in the library.
 
+pub mod eval;
 pub mod sensors;

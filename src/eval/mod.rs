@@ -4,7 +4,10 @@
 mod align;
 mod associate;
 mod ate;
+mod changes;
 mod error;
+mod kidnaps;
+mod plot;
 mod relation;
 mod rpe;
 mod stats;
@@ -15,7 +18,10 @@ pub use associate::{
     AssociationMethod, AssociationOptions, Matched, associate, associate_evo, associate_tum,
 };
 pub use ate::{AteOptions, AteResult, ate, ate_matched};
+pub use changes::{CHANGE_MATCH_RADIUS_M, ChangeMatch, ChangeScore, PlanarPoint, score_changes};
 pub use error::EvalError;
+pub use kidnaps::{EngineFrame, KidnapCriteria, KidnapOutcome, KidnapScore, score_kidnaps};
+pub use plot::ate_svg;
 pub use relation::{Relation, rotation_angle};
 pub use rpe::{
     DeltaUnit, PairSelection, RpeOptions, RpeResult, evo_pairs, rpe, rpe_all_deltas_mean,
