@@ -21,11 +21,14 @@ enum Command {
     Sensors,
     /// Trajectory errors (ATE, RPE) with evo's options and numbers.
     Eval(cli::eval::EvalArgs),
+    /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
+    Dataset(cli::dataset::DatasetArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
         Command::Eval(args) => cli::eval::run(args),
+        Command::Dataset(args) => cli::dataset::run(args),
     }
 }
