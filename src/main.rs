@@ -21,6 +21,8 @@ enum Command {
     Sensors,
     /// Trajectory errors (ATE, RPE) with evo's options and numbers.
     Eval(cli::eval::EvalArgs),
+    /// Plan a path with D* Lite on a ROS map_server map (YAML + PGM), written as JSON.
+    Plan(cli::plan::PlanArgs),
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
 }
@@ -29,6 +31,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
         Command::Eval(args) => cli::eval::run(args),
+        Command::Plan(args) => cli::plan::run(args),
         Command::Dataset(args) => cli::dataset::run(args),
     }
 }
