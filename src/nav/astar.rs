@@ -1,5 +1,6 @@
 //! Plain A* on the same graph and edge cost as D* Lite: the reference its paths must match.
 
+use super::costmap::{Cost, INF_COST};
 use super::queue::{Key, LazyQueue};
 use super::{Cell, CellClass, Costmap, MOVES, NavError, PlannedPath};
 
@@ -32,12 +33,12 @@ pub fn astar(costmap: &Costmap, start: Cell, goal: Cell) -> Result<AStarResult, 
     }
     let n = costmap.len();
     let (s, t) = (costmap.index(start), costmap.index(goal));
-    let mut g = vec![f64::INFINITY; n];
+    let mut g: Vec<Cost> = vec![INF_COST; n];
     let mut parent = vec![usize::MAX; n];
     let mut closed = vec![false; n];
     let mut open = LazyQueue::new(n);
-    g[s] = 0.0;
-    open.insert(s, Key(costmap.heuristic(start, goal), 0.0));
+    g[s] = 0;
+    open.insert(s, Key(costmap.heuristic(start, goal), Cost::MAX));
     let mut expanded = 0u64;
     while let Some((_, u)) = open.pop() {
         expanded += 1;
@@ -64,12 +65,13 @@ pub fn astar(costmap: &Costmap, start: Cell, goal: Cell) -> Result<AStarResult, 
             if closed[v] {
                 continue;
             }
-            let candidate = g[u] + costmap.edge_cost(cu, nc);
+            let candidate = g[u].saturating_add(costmap.edge_cost(cu, nc));
             if candidate < g[v] {
                 g[v] = candidate;
                 parent[v] = u;
-                // Ties on f broken towards larger g (deeper nodes), via −g as the second key.
-                open.insert(v, Key(candidate + costmap.heuristic(nc, goal), -candidate));
+                // Ties on f broken towards larger g (deeper nodes), via MAX − g as the second key.
+                let f = candidate.saturating_add(costmap.heuristic(nc, goal));
+                open.insert(v, Key(f, Cost::MAX - candidate));
             }
         }
     }

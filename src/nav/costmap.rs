@@ -8,6 +8,23 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::f64::consts::SQRT_2;
 
+/// A path cost in integer ticks of [`COST_UNIT_M`]: sums are exact, so D* Lite's key ties
+/// and its agreement with A* do not depend on floating-point rounding.
+pub type Cost = u64;
+/// An impassable edge, or no path.
+pub const INF_COST: Cost = Cost::MAX;
+/// Metres per cost tick.
+pub const COST_UNIT_M: f64 = 1e-9;
+
+/// A cost in metres (∞ for [`INF_COST`]).
+pub fn cost_to_m(c: Cost) -> f64 {
+    if c == INF_COST {
+        f64::INFINITY
+    } else {
+        c as f64 * COST_UNIT_M
+    }
+}
+
 /// A grid cell (column x, row y from the bottom).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Cell {
@@ -109,12 +126,21 @@ pub struct Costmap {
     heights_m: Option<Vec<f64>>,
     /// Offsets (dx, dy) within the robot radius, for local re-inflation.
     disc: Vec<(i32, i32)>,
+    /// Orthogonal and diagonal step lengths in cost ticks.
+    step_orth: Cost,
+    step_diag: Cost,
 }
 
 impl Costmap {
     /// Classifies every cell of `map`; obstacles are inflated with the distance transform.
     pub fn from_map(map: &OccupancyMap, params: CostParams) -> Result<Self, NavError> {
         params.validate()?;
+        if !(1e-6..=1e3).contains(&map.resolution_m) {
+            return Err(NavError::Param(format!(
+                "planning needs a resolution in [1e-6, 1e3] m, got {}",
+                map.resolution_m
+            )));
+        }
         let radius_cells = params.robot_radius_m / map.resolution_m;
         if radius_cells > 1e5 {
             return Err(NavError::Param(format!(
@@ -145,6 +171,8 @@ impl Costmap {
             classes,
             heights_m: None,
             disc: disc_offsets(radius_cells),
+            step_orth: (map.resolution_m / COST_UNIT_M).round() as Cost,
+            step_diag: (map.resolution_m * SQRT_2 / COST_UNIT_M).round() as Cost,
         })
     }
 
@@ -264,48 +292,55 @@ impl Costmap {
         )
     }
 
-    /// The directed cost of moving from `a` to its neighbour `b` (§13): ∞ through blocked cells,
-    /// corner cuts past blocked cells and slopes above `max_slope`.
-    pub fn edge_cost(&self, a: Cell, b: Cell) -> f64 {
+    /// The directed cost of moving from `a` to its neighbour `b` (§13), in ticks: ∞ through
+    /// blocked cells, corner cuts past blocked cells and slopes above `max_slope`.
+    pub fn edge_cost(&self, a: Cell, b: Cell) -> Cost {
         let dx = i64::from(b.x) - i64::from(a.x);
         let dy = i64::from(b.y) - i64::from(a.y);
         debug_assert!(dx.abs() <= 1 && dy.abs() <= 1 && (dx, dy) != (0, 0));
         let (ia, ib) = (self.index(a), self.index(b));
         if self.classes[ia] == CellClass::Blocked || self.classes[ib] == CellClass::Blocked {
-            return f64::INFINITY;
+            return INF_COST;
         }
         let diagonal = dx != 0 && dy != 0;
         if diagonal {
             let (ax, ay) = (i64::from(a.x), i64::from(a.y));
             if self.blocked_at(ax + dx, ay) || self.blocked_at(ax, ay + dy) {
-                return f64::INFINITY;
+                return INF_COST;
             }
         }
-        let d = self.resolution_m * if diagonal { SQRT_2 } else { 1.0 };
         let p = &self.params;
-        let slope_factor = match &self.heights_m {
-            Some(z) => {
-                let s = (z[ib] - z[ia]) / d;
-                if s.abs() > p.max_slope {
-                    return f64::INFINITY;
-                }
-                1.0 + p.uphill_factor * s.max(0.0) + p.downhill_factor * (-s).max(0.0)
+        let mut factor = 1.0;
+        if let Some(z) = &self.heights_m {
+            let d_m = self.resolution_m * if diagonal { SQRT_2 } else { 1.0 };
+            let s = (z[ib] - z[ia]) / d_m;
+            if s.abs() > p.max_slope {
+                return INF_COST;
             }
-            None => 1.0,
-        };
-        let unknown_factor = if self.classes[ib] == CellClass::Unknown {
-            1.0 + p.unknown_factor
+            factor *= 1.0 + p.uphill_factor * s.max(0.0) + p.downhill_factor * (-s).max(0.0);
+        }
+        if self.classes[ib] == CellClass::Unknown {
+            factor *= 1.0 + p.unknown_factor;
+        }
+        let d = if diagonal {
+            self.step_diag
         } else {
-            1.0
+            self.step_orth
         };
-        d * slope_factor * unknown_factor
+        if factor == 1.0 {
+            d
+        } else {
+            // factor ≥ 1, so the rounded cost is never below the step (the heuristic stays exact).
+            (d as f64 * factor).round().max(d as f64) as Cost
+        }
     }
 
-    /// The octile-distance heuristic between two cells, in metres (§13).
-    pub fn heuristic(&self, a: Cell, b: Cell) -> f64 {
-        let dx = f64::from(a.x.abs_diff(b.x));
-        let dy = f64::from(a.y.abs_diff(b.y));
-        self.resolution_m * (dx.max(dy) + (SQRT_2 - 1.0) * dx.min(dy))
+    /// The octile-distance heuristic between two cells (§13), in ticks: exactly the cost of the
+    /// cheapest free-space path, so it is admissible and consistent.
+    pub fn heuristic(&self, a: Cell, b: Cell) -> Cost {
+        let dx = Cost::from(a.x.abs_diff(b.x));
+        let dy = Cost::from(a.y.abs_diff(b.y));
+        dx.max(dy) * self.step_orth + dx.min(dy) * (self.step_diag - self.step_orth)
     }
 
     /// The cells whose class differs in `other` (a cost map of a newer map of the same size),
@@ -443,8 +478,14 @@ mod tests {
     fn unknown_cells_cost_more_to_enter() {
         let cells = vec![FREE, UNKNOWN, FREE];
         let cm = Costmap::from_map(&map(3, 1, 1.0, cells), flat()).unwrap();
-        assert_eq!(cm.edge_cost(Cell::new(0, 0), Cell::new(1, 0)), 2.0);
-        assert_eq!(cm.edge_cost(Cell::new(1, 0), Cell::new(2, 0)), 1.0);
+        assert_eq!(
+            cost_to_m(cm.edge_cost(Cell::new(0, 0), Cell::new(1, 0))),
+            2.0
+        );
+        assert_eq!(
+            cost_to_m(cm.edge_cost(Cell::new(1, 0), Cell::new(2, 0))),
+            1.0
+        );
     }
 
     #[test]
@@ -452,15 +493,12 @@ mod tests {
         // (1, 0) occupied: the diagonal (0, 0) → (1, 1) passes its corner.
         let cells = vec![FREE, OCCUPIED, FREE, FREE];
         let cm = Costmap::from_map(&map(2, 2, 1.0, cells), flat()).unwrap();
+        assert_eq!(cm.edge_cost(Cell::new(0, 0), Cell::new(1, 1)), INF_COST);
         assert_eq!(
-            cm.edge_cost(Cell::new(0, 0), Cell::new(1, 1)),
-            f64::INFINITY
+            cost_to_m(cm.edge_cost(Cell::new(0, 0), Cell::new(0, 1))),
+            1.0
         );
-        assert_eq!(cm.edge_cost(Cell::new(0, 0), Cell::new(0, 1)), 1.0);
-        assert_eq!(
-            cm.edge_cost(Cell::new(0, 0), Cell::new(1, 0)),
-            f64::INFINITY
-        );
+        assert_eq!(cm.edge_cost(Cell::new(0, 0), Cell::new(1, 0)), INF_COST);
     }
 
     #[test]
@@ -471,27 +509,20 @@ mod tests {
             .with_heights(vec![0.0, 0.0, 0.0, 0.02])
             .unwrap();
         let (a, b) = (Cell::new(0, 0), Cell::new(1, 1));
-        let up = cm.edge_cost(a, b);
+        let up = cost_to_m(cm.edge_cost(a, b));
         assert!((up - 0.2414).abs() < 1e-4, "{up}");
         let d = 0.1 * SQRT_2;
         let s = 0.02 / d;
-        assert!((up - d * (1.0 + 5.0 * s)).abs() < 1e-12);
-        let down = cm.edge_cost(b, a);
-        assert!((down - d * (1.0 + s)).abs() < 1e-12);
+        assert!((up - d * (1.0 + 5.0 * s)).abs() < 1e-8);
+        let down = cost_to_m(cm.edge_cost(b, a));
+        assert!((down - d * (1.0 + s)).abs() < 1e-8);
         assert!(up > down);
         let steep = Costmap::from_map(&map(2, 1, 0.1, vec![FREE; 2]), flat())
             .unwrap()
             .with_heights(vec![0.0, 0.031])
             .unwrap();
-        assert_eq!(
-            steep.edge_cost(Cell::new(0, 0), Cell::new(1, 0)),
-            f64::INFINITY
-        );
-        assert!(
-            steep
-                .edge_cost(Cell::new(1, 0), Cell::new(0, 0))
-                .is_infinite()
-        );
+        assert_eq!(steep.edge_cost(Cell::new(0, 0), Cell::new(1, 0)), INF_COST);
+        assert_eq!(steep.edge_cost(Cell::new(1, 0), Cell::new(0, 0)), INF_COST);
     }
 
     #[test]
@@ -525,8 +556,8 @@ mod tests {
     #[test]
     fn heuristic_is_octile() {
         let cm = Costmap::from_map(&map(5, 5, 0.5, vec![FREE; 25]), flat()).unwrap();
-        let h = cm.heuristic(Cell::new(0, 0), Cell::new(4, 1));
-        assert!((h - 0.5 * (4.0 + (SQRT_2 - 1.0))).abs() < 1e-12);
+        let h = cost_to_m(cm.heuristic(Cell::new(0, 0), Cell::new(4, 1)));
+        assert!((h - 0.5 * (4.0 + (SQRT_2 - 1.0))).abs() < 1e-8);
     }
 
     proptest! {

@@ -1,15 +1,9 @@
 //! D* Lite (Koenig & Likhachev 2002, §13): searches from the goal back to the start and, when
 //! cells change or the robot moves, repairs only the part of the search those changes affect.
 
+use super::costmap::{Cost, INF_COST, cost_to_m};
 use super::queue::{Key, LazyQueue};
 use super::{Cell, CellClass, Costmap, MOVES, NavError, PlannedPath};
-
-/// Two costs are equal if both are infinite or they differ by at most this (§13).
-const COST_EPS: f64 = 1e-9;
-
-fn same_cost(a: f64, b: f64) -> bool {
-    (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= COST_EPS
-}
 
 /// Work counters, so replanning can be compared with planning from scratch.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -32,9 +26,9 @@ pub struct DStarLite {
     start: usize,
     goal: usize,
     last: usize,
-    km: f64,
-    g: Vec<f64>,
-    rhs: Vec<f64>,
+    km: Cost,
+    g: Vec<Cost>,
+    rhs: Vec<Cost>,
     queue: LazyQueue,
     /// Whether vertices may have become inconsistent since the last search.
     dirty: bool,
@@ -54,15 +48,15 @@ impl DStarLite {
             start: s,
             goal: gl,
             last: s,
-            km: 0.0,
-            g: vec![f64::INFINITY; n],
-            rhs: vec![f64::INFINITY; n],
+            km: 0,
+            g: vec![INF_COST; n],
+            rhs: vec![INF_COST; n],
             queue: LazyQueue::new(n),
             dirty: true,
             stats: SearchStats::default(),
         };
-        planner.rhs[gl] = 0.0;
-        let key = Key(planner.h(s, gl), 0.0);
+        planner.rhs[gl] = 0;
+        let key = Key(planner.h(s, gl), 0);
         planner.queue.insert(gl, key);
         Ok(planner)
     }
@@ -83,23 +77,27 @@ impl DStarLite {
         self.stats
     }
 
-    /// The current cost-to-goal estimate g of a cell.
+    /// The current cost-to-goal estimate g of a cell, in metres.
     pub fn g(&self, c: Cell) -> f64 {
-        self.g[self.costmap.index(c)]
+        cost_to_m(self.g[self.costmap.index(c)])
     }
 
-    fn h(&self, a: usize, b: usize) -> f64 {
+    fn h(&self, a: usize, b: usize) -> Cost {
         self.costmap
             .heuristic(self.costmap.cell(a), self.costmap.cell(b))
     }
 
     fn key(&self, u: usize) -> Key {
         let m = self.g[u].min(self.rhs[u]);
-        Key(m + self.h(self.start, u) + self.km, m)
+        Key(
+            m.saturating_add(self.h(self.start, u))
+                .saturating_add(self.km),
+            m,
+        )
     }
 
     /// The in-map neighbours of `u` with the directed cost from `u` to each.
-    fn successors(&self, u: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+    fn successors(&self, u: usize) -> impl Iterator<Item = (usize, Cost)> + '_ {
         let cu = self.costmap.cell(u);
         MOVES.iter().filter_map(move |&m| {
             let n = self.costmap.neighbour(cu, m)?;
@@ -120,11 +118,12 @@ impl DStarLite {
         if u != self.goal {
             self.rhs[u] = self
                 .successors(u)
-                .map(|(s, c)| c + self.g[s])
-                .fold(f64::INFINITY, f64::min);
+                .map(|(s, c)| c.saturating_add(self.g[s]))
+                .min()
+                .unwrap_or(INF_COST);
         }
         self.queue.remove(u);
-        if !same_cost(self.g[u], self.rhs[u]) {
+        if self.g[u] != self.rhs[u] {
             let key = self.key(u);
             self.queue.insert(u, key);
         }
@@ -139,15 +138,12 @@ impl DStarLite {
             let Some((k_old, u)) = self.queue.top() else {
                 break;
             };
-            let start_consistent = same_cost(self.g[self.start], self.rhs[self.start]);
-            // Near-ties with the start's key are expanded too, so vertices on the start's
-            // shortest path are consistent despite rounding (the greedy descent needs that).
-            if !k_old.not_after(&start_key, COST_EPS) && start_consistent {
+            if k_old >= start_key && self.g[self.start] == self.rhs[self.start] {
                 break;
             }
             self.queue.pop();
             let k_new = self.key(u);
-            if k_old.less(&k_new) {
+            if k_old < k_new {
                 requeued += 1;
                 self.queue.insert(u, k_new);
                 continue;
@@ -161,7 +157,7 @@ impl DStarLite {
                     self.update_vertex(p);
                 }
             } else {
-                self.g[u] = f64::INFINITY;
+                self.g[u] = INF_COST;
                 preds.push(u);
                 for &p in &preds {
                     self.update_vertex(p);
@@ -226,19 +222,22 @@ impl DStarLite {
     /// does not strictly decrease, so it can never loop.
     fn extract_path(&self) -> Result<PlannedPath, NavError> {
         let (start, goal) = (self.start(), self.goal());
-        if self.g[self.start].is_infinite() {
+        if self.g[self.start] == INF_COST {
             return Err(NavError::NoPath { start, goal });
         }
         let mut cells = vec![start];
         let mut cur = self.start;
         while cur != self.goal {
-            let (next, via) = self.successors(cur).map(|(s, c)| (s, c + self.g[s])).fold(
-                (cur, f64::INFINITY),
-                |best, cand| {
-                    if cand.1 < best.1 { cand } else { best }
-                },
-            );
-            if via.is_infinite() {
+            let (next, via) = self
+                .successors(cur)
+                .map(|(s, c)| (s, c.saturating_add(self.g[s])))
+                .fold(
+                    (cur, INF_COST),
+                    |best, cand| {
+                        if cand.1 < best.1 { cand } else { best }
+                    },
+                );
+            if via == INF_COST {
                 return Err(NavError::NoPath { start, goal });
             }
             if self.g[next] >= self.g[cur] || cells.len() > self.costmap.len() {
@@ -308,7 +307,7 @@ mod tests {
         )
         .unwrap();
         let path = p.plan().unwrap();
-        assert!((p.g(Cell::new(0, 0)) - 2.0 * SQRT_2).abs() < 1e-12);
+        assert!((p.g(Cell::new(0, 0)) - 2.0 * SQRT_2).abs() < 1e-8);
         assert!((path.cost - 2.8284).abs() < 1e-4);
         assert_eq!(p.stats().expanded_last, 3);
         assert_eq!(path.cells.len(), 3);
@@ -317,13 +316,13 @@ mod tests {
         p.update_cells(&[(Cell::new(1, 1), CellClass::Blocked)])
             .unwrap();
         let path = p.plan().unwrap();
-        assert!((path.cost - 4.0).abs() < 1e-12);
+        assert!((path.cost - 4.0).abs() < 1e-8);
         assert_eq!(p.stats().expanded_last, 9);
         let inf = f64::INFINITY;
         let expected = [[4.0, 3.0, 2.0], [3.0, inf, 1.0], [2.0, 1.0, 0.0]];
         for (row, exp) in g_grid(&p).iter().zip(expected) {
             for (got, e) in row.iter().zip(exp) {
-                assert!(same_cost(*got, e), "{row:?} vs {exp:?}");
+                assert!(*got == e || (got - e).abs() < 1e-8, "{row:?} vs {exp:?}");
             }
         }
         assert!(!path.cells.contains(&Cell::new(1, 1)));
@@ -384,7 +383,7 @@ mod tests {
             p.move_start(next).unwrap();
             path = p.plan().unwrap();
             let reference = astar(&cm, next, goal).unwrap();
-            assert!((path.cost - reference.path.cost).abs() < 1e-9);
+            assert_eq!(path.cost_ticks, reference.path.cost_ticks);
         }
         assert_eq!(p.start(), goal);
     }
@@ -418,11 +417,12 @@ mod tests {
                 let a = astar(p.costmap(), p.start(), p.goal());
                 match (d, a) {
                     (Ok(d), Ok(a)) => {
-                        prop_assert!((d.cost - a.path.cost).abs() <= 1e-9, "{} vs {}", d.cost, a.path.cost);
+                        prop_assert_eq!(d.cost_ticks, a.path.cost_ticks);
+                        prop_assert!((d.cost - a.path.cost).abs() <= 1e-9);
                         prop_assert_eq!(d.cells.first(), Some(&p.start()));
                         prop_assert_eq!(d.cells.last(), Some(&p.goal()));
                         for pair in d.cells.windows(2) {
-                            prop_assert!(p.costmap().edge_cost(pair[0], pair[1]).is_finite());
+                            prop_assert!(p.costmap().edge_cost(pair[0], pair[1]) != INF_COST);
                         }
                         for c in &d.cells {
                             prop_assert_ne!(p.costmap().class(*c), CellClass::Blocked);

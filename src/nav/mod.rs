@@ -11,7 +11,9 @@ mod queue;
 mod render;
 
 pub use astar::{AStarResult, astar};
-pub use costmap::{Cell, CellClass, CostParams, Costmap, MOVES};
+pub use costmap::{
+    COST_UNIT_M, Cell, CellClass, Cost, CostParams, Costmap, INF_COST, MOVES, cost_to_m,
+};
 pub use dstar_lite::{DStarLite, SearchStats};
 pub use live::{LivePlanner, MapUpdate, Plan};
 pub use path::PlannedPath;

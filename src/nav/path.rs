@@ -10,8 +10,10 @@ use std::f64::consts::SQRT_2;
 pub struct PlannedPath {
     /// The cells from start to goal, each a neighbour of the one before.
     pub cells: Vec<Cell>,
-    /// The sum of the §13 edge costs along the path.
+    /// The sum of the §13 edge costs along the path, in metres.
     pub cost: f64,
+    /// The same cost in exact integer ticks (see [`super::COST_UNIT_M`]).
+    pub cost_ticks: super::Cost,
     /// The geometric length of the path, in metres.
     pub length_m: f64,
 }
@@ -19,16 +21,17 @@ pub struct PlannedPath {
 impl PlannedPath {
     /// The path through `cells`, costed on `costmap`.
     pub fn from_cells(costmap: &Costmap, cells: Vec<Cell>) -> Self {
-        let mut cost = 0.0;
+        let mut cost_ticks: super::Cost = 0;
         let mut length_m = 0.0;
         for pair in cells.windows(2) {
-            cost += costmap.edge_cost(pair[0], pair[1]);
+            cost_ticks = cost_ticks.saturating_add(costmap.edge_cost(pair[0], pair[1]));
             let diagonal = pair[0].x != pair[1].x && pair[0].y != pair[1].y;
             length_m += costmap.resolution_m() * if diagonal { SQRT_2 } else { 1.0 };
         }
         Self {
             cells,
-            cost,
+            cost: super::costmap::cost_to_m(cost_ticks),
+            cost_ticks,
             length_m,
         }
     }

@@ -1,35 +1,13 @@
 //! A min-priority queue of grid vertices with lazy deletion (§13): removing or re-keying a
 //! vertex only updates its stored key; stale heap entries are dropped when they surface.
 
+use super::costmap::Cost;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-/// A D* Lite key `[k1, k2]`, compared lexicographically with a total order on f64.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Key(pub f64, pub f64);
-
-impl Key {
-    fn total_cmp(&self, other: &Key) -> Ordering {
-        self.0.total_cmp(&other.0).then(self.1.total_cmp(&other.1))
-    }
-
-    /// Whether `self` sorts strictly before `other`.
-    pub fn less(&self, other: &Key) -> bool {
-        self.total_cmp(other) == Ordering::Less
-    }
-
-    /// Whether `self` sorts before `other`, or ties with it up to a rounding tolerance `eps`
-    /// (relative to the key's size). Sums of edge costs and the direct heuristic round
-    /// differently, so an exact tie in the maths can come out either way in floating point.
-    pub fn not_after(&self, other: &Key, eps: f64) -> bool {
-        let tol = |a: f64, b: f64| eps * (1.0 + a.abs().max(b.abs()).min(f64::MAX));
-        if self.0 < other.0 - tol(self.0, other.0) {
-            return true;
-        }
-        let first_ties = self.0 == other.0 || (self.0 - other.0).abs() <= tol(self.0, other.0);
-        first_ties && (self.1 == other.1 || self.1 <= other.1 + tol(self.1, other.1))
-    }
-}
+/// A D* Lite key `[k1, k2]` in exact cost ticks, compared lexicographically.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Key(pub Cost, pub Cost);
 
 #[derive(Debug, Clone, Copy)]
 struct Entry {
@@ -54,7 +32,7 @@ impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
         other
             .key
-            .total_cmp(&self.key)
+            .cmp(&self.key)
             .then(other.vertex.cmp(&self.vertex))
     }
 }
@@ -114,40 +92,19 @@ impl LazyQueue {
 mod tests {
     use super::*;
 
-    const INF: Key = Key(f64::INFINITY, f64::INFINITY);
-
     #[test]
     fn pops_in_key_order_and_skips_removed_and_rekeyed_entries() {
         let mut q = LazyQueue::new(5);
-        q.insert(0, Key(3.0, 0.0));
-        q.insert(1, Key(1.0, 2.0));
-        q.insert(2, Key(1.0, 1.0));
-        q.insert(3, Key(0.5, 0.0));
+        q.insert(0, Key(30, 0));
+        q.insert(1, Key(10, 20));
+        q.insert(2, Key(10, 10));
+        q.insert(3, Key(5, 0));
         q.remove(3);
-        q.insert(0, Key(0.1, 0.0));
-        assert_eq!(q.pop(), Some((Key(0.1, 0.0), 0)));
-        assert_eq!(q.pop(), Some((Key(1.0, 1.0), 2)));
-        assert_eq!(q.pop(), Some((Key(1.0, 2.0), 1)));
+        q.insert(0, Key(1, 0));
+        assert_eq!(q.pop(), Some((Key(1, 0), 0)));
+        assert_eq!(q.pop(), Some((Key(10, 10), 2)));
+        assert_eq!(q.pop(), Some((Key(10, 20), 1)));
         assert_eq!(q.pop(), None);
         assert_eq!(q.top(), None);
-    }
-
-    #[test]
-    fn near_ties_count_as_not_after() {
-        let eps = 1e-9;
-        assert!(Key(1.0 + 1e-12, 0.5).not_after(&Key(1.0, 0.6), eps));
-        assert!(Key(1.0, 0.6).not_after(&Key(1.0, 0.6), eps));
-        assert!(!Key(1.0, 0.7).not_after(&Key(1.0, 0.6), eps));
-        assert!(!Key(1.1, 0.0).not_after(&Key(1.0, 0.6), eps));
-        assert!(Key(0.9, 9.0).not_after(&Key(1.0, 0.6), eps));
-        assert!(Key(3.0, 1.0).not_after(&INF, eps));
-        assert!(!INF.not_after(&Key(3.0, 1.0), eps));
-    }
-
-    #[test]
-    fn infinite_keys_sort_last() {
-        assert!(Key(5.0, f64::INFINITY).less(&INF));
-        assert!(!INF.less(&INF));
-        assert!(Key(1.0, 1.0).less(&Key(1.0, 2.0)));
     }
 }
