@@ -57,7 +57,8 @@ fn plans_around_the_wall_and_writes_json_and_png() {
     let length = v["length_m"].as_f64().unwrap();
     // The straight line is 5 m; the gap is 1.6 m above it, so the detour is clearly longer.
     assert!(length > 5.0 + 1.0, "{length}");
-    assert!(v["cost"].as_f64().unwrap() >= length - 1e-9);
+    // Costs are in 1e-9 m ticks (diagonals rounded), so they match the length to ~1e-9 m a step.
+    assert!(v["cost"].as_f64().unwrap() >= length - 1e-6);
     assert!(v["cells_expanded"].as_u64().unwrap() > 0);
     // Every pose passes the wall through the gap.
     for p in poses {
