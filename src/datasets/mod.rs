@@ -3,11 +3,13 @@
 
 pub mod carmen;
 mod error;
+pub mod sim_folder;
 mod text;
 pub mod tum;
 
 pub use carmen::CarmenLog;
 pub use error::DatasetError;
+pub use sim_folder::SimFolder;
 pub use tum::TumFolder;
 
 use crate::eval::Trajectory;
@@ -81,10 +83,7 @@ pub fn open(path: &Path, format: Format) -> Result<Box<dyn Dataset>, DatasetErro
     match format {
         Format::Carmen => Ok(Box::new(CarmenLog::open(path)?)),
         Format::Tum => Ok(Box::new(TumFolder::open(path)?)),
-        Format::Sim => Err(DatasetError::Unsupported {
-            path: path.to_path_buf(),
-            reason: "the simulator folder reader is not part of this build yet".into(),
-        }),
+        Format::Sim => Ok(Box::new(SimFolder::open(path)?)),
         // `detect` never answers `Auto`, so this recurses once.
         Format::Auto => open(path, detect(path)?),
     }
@@ -97,6 +96,9 @@ const SNIFF_LINES: usize = 200;
 pub fn detect(path: &Path) -> Result<Format, DatasetError> {
     let meta = std::fs::metadata(path).map_err(|e| DatasetError::io(path, e))?;
     if meta.is_dir() {
+        if sim_folder::is_sim_folder(path) {
+            return Ok(Format::Sim);
+        }
         if path.join("rgb.txt").is_file() || path.join("depth.txt").is_file() {
             return Ok(Format::Tum);
         }
