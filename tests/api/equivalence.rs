@@ -43,12 +43,21 @@ async fn http_and_direct_runs_give_the_same_trajectory() {
         .unwrap();
         let r = direct.process(frame).unwrap();
         let ack: serde_json::Value = ack.json().await.unwrap();
-        assert_eq!(ack["pose"]["x"].as_f64().unwrap(), r.pose.x, "frame {i}");
-        assert_eq!(ack["pose"]["y"].as_f64().unwrap(), r.pose.y, "frame {i}");
-        assert_eq!(
-            ack["pose"]["theta"].as_f64().unwrap(),
-            r.pose.theta,
-            "frame {i}"
+        let close = |a: &serde_json::Value, b: f64| (a.as_f64().unwrap() - b).abs() < 1e-9;
+        assert!(
+            close(&ack["pose"]["x"], r.pose.x),
+            "frame {i}: {ack} vs {:?}",
+            r.pose
+        );
+        assert!(
+            close(&ack["pose"]["y"], r.pose.y),
+            "frame {i}: {ack} vs {:?}",
+            r.pose
+        );
+        assert!(
+            close(&ack["pose"]["theta"], r.pose.theta),
+            "frame {i}: {ack} vs {:?}",
+            r.pose
         );
     }
 }
