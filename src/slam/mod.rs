@@ -2,6 +2,7 @@
 
 mod occupancy_map;
 mod pipeline;
+pub mod pose_graph;
 pub mod scan_matcher;
 #[cfg(test)]
 pub(crate) mod synthetic_room;
