@@ -5,5 +5,6 @@
 pub mod datasets;
 pub mod eval;
 pub mod geometry;
+pub mod nav;
 pub mod sensors;
 pub mod slam;
