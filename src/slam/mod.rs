@@ -12,6 +12,7 @@ pub mod mcl;
 mod occupancy_map;
 mod pipeline;
 pub mod pose_graph;
+pub mod scan_descriptor;
 pub mod scan_matcher;
 #[cfg(test)]
 pub(crate) mod synthetic_room;

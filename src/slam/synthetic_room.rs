@@ -1,9 +1,11 @@
-//! Test-only synthetic worlds: rooms made of wall segments, and a ray caster that scans them.
+//! Test-only worlds: rooms made of wall segments with a ray caster that scans them, and the
+//! FLASER scans of the CARMEN logs in tests/data with their reference poses.
 
 use crate::geometry::Pose2;
 use crate::sensors::Scan;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
 
 /// A wall segment from `a` to `b`.
 pub(crate) type Segment = ([f64; 2], [f64; 2]);
@@ -108,4 +110,47 @@ pub(crate) fn scan_room(
         range_max_m,
         ranges_m: ranges,
     }
+}
+
+/// FLASER scans and their corrected poses from a CARMEN log in tests/data (test-only reader).
+pub(crate) fn carmen_scans(name: &str) -> Vec<(Pose2, Scan)> {
+    use std::io::Read;
+    let path = format!("{}/tests/data/carmen/{name}", env!("CARGO_MANIFEST_DIR"));
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
+    let mut out = Vec::new();
+    let mut max_reading = 0f32;
+    let mut raw: Vec<(Pose2, Vec<f32>)> = Vec::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.first() != Some(&"FLASER") {
+            continue;
+        }
+        let n: usize = f[1].parse().unwrap();
+        let ranges: Vec<f32> = f[2..2 + n].iter().map(|v| v.parse().unwrap()).collect();
+        let p: Vec<f64> = f[2 + n..5 + n].iter().map(|v| v.parse().unwrap()).collect();
+        max_reading = ranges.iter().copied().fold(max_reading, f32::max);
+        raw.push((Pose2::new(p[0], p[1], p[2]), ranges));
+    }
+    for (pose, ranges) in raw {
+        let n = ranges.len();
+        let inc = if n >= 360 { PI / 360.0 } else { PI / 180.0 };
+        let ranges_m = ranges
+            .iter()
+            .map(|&r| (r > 0.05 && r < max_reading - 0.5).then_some(r))
+            .collect();
+        out.push((
+            pose,
+            Scan {
+                angle_min_rad: -PI / 2.0,
+                angle_increment_rad: inc,
+                range_min_m: 0.05,
+                range_max_m: max_reading,
+                ranges_m,
+            },
+        ));
+    }
+    out
 }

@@ -1,6 +1,6 @@
 use super::*;
 use crate::geometry::wrap_angle;
-use crate::slam::synthetic_room::{random_room, scan_room};
+use crate::slam::synthetic_room::{carmen_scans, random_room, scan_room};
 use std::f64::consts::PI;
 
 fn errors(a: &Pose2, b: &Pose2) -> (f64, f64) {
@@ -144,49 +144,6 @@ fn bad_inputs_are_refused() {
         r.match_points(&[[0.0, 0.0]], &nan, &w).unwrap_err(),
         MatchError::InvalidGuess
     );
-}
-
-/// FLASER scans and their corrected poses from a CARMEN log in tests/data (test-only reader).
-fn carmen_scans(name: &str) -> Vec<(Pose2, Scan)> {
-    use std::io::Read;
-    let path = format!("{}/tests/data/carmen/{name}", env!("CARGO_MANIFEST_DIR"));
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
-        .read_to_string(&mut text)
-        .unwrap();
-    let mut out = Vec::new();
-    let mut max_reading = 0f32;
-    let mut raw: Vec<(Pose2, Vec<f32>)> = Vec::new();
-    for line in text.lines() {
-        let f: Vec<&str> = line.split_whitespace().collect();
-        if f.first() != Some(&"FLASER") {
-            continue;
-        }
-        let n: usize = f[1].parse().unwrap();
-        let ranges: Vec<f32> = f[2..2 + n].iter().map(|v| v.parse().unwrap()).collect();
-        let p: Vec<f64> = f[2 + n..5 + n].iter().map(|v| v.parse().unwrap()).collect();
-        max_reading = ranges.iter().copied().fold(max_reading, f32::max);
-        raw.push((Pose2::new(p[0], p[1], p[2]), ranges));
-    }
-    for (pose, ranges) in raw {
-        let n = ranges.len();
-        let inc = if n >= 360 { PI / 360.0 } else { PI / 180.0 };
-        let ranges_m = ranges
-            .iter()
-            .map(|&r| (r > 0.05 && r < max_reading - 0.5).then_some(r))
-            .collect();
-        out.push((
-            pose,
-            Scan {
-                angle_min_rad: -PI / 2.0,
-                angle_increment_rad: inc,
-                range_min_m: 0.05,
-                range_max_m: max_reading,
-                ranges_m,
-            },
-        ));
-    }
-    out
 }
 
 #[test]
