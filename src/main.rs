@@ -25,6 +25,8 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
+    /// Simulate the built-in building (or a world file) and write a dataset folder.
+    Sim(cli::sim::SimArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -33,5 +35,6 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => cli::eval::run(args),
         Command::Plan(args) => cli::plan::run(args),
         Command::Dataset(args) => cli::dataset::run(args),
+        Command::Sim(args) => cli::sim::run(args),
     }
 }

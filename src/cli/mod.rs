@@ -4,3 +4,4 @@ pub mod dataset;
 pub mod eval;
 pub mod plan;
 pub mod sensors;
+pub mod sim;
