@@ -65,13 +65,17 @@ fn bench_nav(c: &mut Criterion) {
     let (from, to) = ((3.0, 5.0), (57.0, 25.0));
     let mut planned = LivePlanner::new(&map, params, from, to).expect("inside");
     let first = planned.plan().expect("a path");
-    // The robot has driven into the passage; a box appears on its path 2 m ahead (near) or
-    // 30 m ahead (far).
+    // The robot has driven into the passage; a box appears on its current path about 2 m
+    // ahead (near) or 30 m ahead (far).
     let robot = (10.0, 15.0);
     planned.move_start(robot).expect("inside");
-    planned.plan().expect("a path");
-    let near = with_box(&map, (12.0, 15.0));
-    let far = with_box(&map, (40.0, 15.0));
+    let current = planned.plan().expect("a path");
+    let ahead = |metres: f64| {
+        let k = ((metres / RES_M) as usize).min(current.poses.len() - 1);
+        (current.poses[k].x, current.poses[k].y)
+    };
+    let near = with_box(&map, ahead(2.0));
+    let far = with_box(&map, ahead(30.0));
 
     eprintln!(
         "nav bench: map {}x{} cells at {RES_M} m; first plan {} cells expanded, length {:.2} m",
@@ -86,9 +90,10 @@ fn bench_nav(c: &mut Criterion) {
         let goal = cm.world_to_cell(to.0, to.1).expect("inside");
         let reference = astar(&cm, start, goal).expect("a path");
         eprintln!(
-            "nav bench: box {name}: {} cost-map cells changed; D* Lite replan {} cells expanded \
-             (cost {:.4}), A* from scratch {} (cost {:.4})",
+            "nav bench: box {name}: {} cost-map cells changed; plan cost before {:.4}; D* Lite \
+             replan {} cells expanded (cost {:.4}), A* from scratch {} (cost {:.4})",
             up.cost_cells_changed,
+            current.cost,
             replan.cells_expanded,
             replan.cost,
             reference.expanded,
