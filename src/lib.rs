@@ -7,4 +7,5 @@ pub mod eval;
 pub mod geometry;
 pub mod nav;
 pub mod sensors;
+pub mod sim;
 pub mod slam;
