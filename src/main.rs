@@ -21,11 +21,14 @@ enum Command {
     Sensors,
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
+    /// Run SLAM on a dataset and write trajectories, map, changes, events and a report.
+    Run(cli::run::RunArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
         Command::Dataset(args) => cli::dataset::run(args),
+        Command::Run(args) => cli::run::run(args),
     }
 }

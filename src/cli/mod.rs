@@ -1,4 +1,5 @@
 //! One file per subcommand: argument parsing and printing; the work happens in the library.
 
 pub mod dataset;
+pub mod run;
 pub mod sensors;

@@ -144,6 +144,30 @@ impl Default for KeyframeConfig {
     }
 }
 
+/// Scan-to-map refinement of the estimate against the recent keyframes (a local submap).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RefineConfig {
+    /// Keyframes in the local submap.
+    pub submap_keyframes: usize,
+    /// Half-widths of the correlative search around the filter's estimate.
+    pub window_xy_m: f64,
+    pub window_theta_rad: f64,
+    /// Fit score (fraction of beams within 0.1 m of the submap) a match needs to be used.
+    pub min_score: f64,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        Self {
+            submap_keyframes: 20,
+            window_xy_m: 0.5,
+            window_theta_rad: 15f64.to_radians(),
+            min_score: 0.4,
+        }
+    }
+}
+
 /// The switches: the `baseline-mcl` preset turns all of these off.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
@@ -184,6 +208,7 @@ pub struct SessionConfig {
     pub mcl: MclConfig,
     pub kidnap: KidnapConfig,
     pub keyframes: KeyframeConfig,
+    pub refine: RefineConfig,
 }
 
 impl Default for SessionConfig {
@@ -197,6 +222,7 @@ impl Default for SessionConfig {
             mcl: MclConfig::default(),
             kidnap: KidnapConfig::default(),
             keyframes: KeyframeConfig::default(),
+            refine: RefineConfig::default(),
         }
     }
 }
@@ -327,6 +353,17 @@ impl SessionConfig {
         if k.bad_frames == 0 || k.lost_frames == 0 {
             return Err(bad("kidnap.bad_frames", "frame counts must be at least 1"));
         }
+        let r = &self.refine;
+        if r.submap_keyframes == 0 {
+            return Err(bad("refine.submap_keyframes", "must be at least 1"));
+        }
+        non_negative("refine.window_xy_m", r.window_xy_m)?;
+        if !(r.window_theta_rad.is_finite()
+            && (0.0..=std::f64::consts::PI).contains(&r.window_theta_rad))
+        {
+            return Err(bad("refine.window_theta_rad", "must lie in [0, π]"));
+        }
+        probability("refine.min_score", r.min_score)?;
         let kf = &self.keyframes;
         positive("keyframes.min_translation_m", kf.min_translation_m)?;
         positive("keyframes.min_rotation_rad", kf.min_rotation_rad)?;

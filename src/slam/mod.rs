@@ -6,6 +6,7 @@ pub mod dynamic_grid;
 pub mod keyframes;
 pub mod kidnap;
 pub mod likelihood_field;
+pub mod local_map;
 pub mod loop_filter;
 pub mod map_render;
 pub mod mcl;

@@ -7,9 +7,11 @@ use super::dynamic_grid::DynamicGrid;
 use super::keyframes::{AnchoredTrajectory, Keyframe};
 use super::kidnap::{KidnapCause, KidnapDetector};
 use super::likelihood_field::{BeamModel, LikelihoodField};
+use super::local_map::LocalMap;
 use super::map_render::{render_keyframes, to_occupancy_map};
-use super::mcl::{BeamSet, Particle, ParticleFilter};
+use super::mcl::{BeamSet, Particle, ParticleFilter, mean_log_score};
 use super::occupancy_map::OccupancyMap;
+use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::{Pose2, Pose3};
 use crate::sensors::{Frame, Scan, SensorError};
 use rand::SeedableRng;
@@ -147,6 +149,8 @@ pub struct Session {
     references: Vec<StoredReference>,
     snapshot: Option<ReferenceSnapshot>,
     frames: usize,
+    local_map: LocalMap,
+    matcher: ScanMatcherConfig,
 }
 
 impl std::fmt::Debug for Session {
@@ -221,6 +225,8 @@ impl Session {
             references: Vec::new(),
             snapshot: None,
             frames: 0,
+            local_map: LocalMap::new(),
+            matcher: ScanMatcherConfig::default(),
             config,
         })
     }
@@ -425,8 +431,33 @@ impl Session {
             best_score = Some(c.best_score);
             n_eff = c.n_eff;
         }
-        let estimate = filter.estimate();
+        let mut estimate = filter.estimate();
         timer.lap("correct");
+
+        let mapping = self.config.mode != SessionMode::Localization;
+        if self.config.stages.scan_refinement
+            && !first
+            && !self.kidnapped
+            && let Some(s) = &scan
+            && !self.keyframes.is_empty()
+        {
+            let r = self.config.refine;
+            self.local_map
+                .update(&self.keyframes, r.submap_keyframes, &self.matcher);
+            let query = scan_points(s, &mount);
+            let window = SearchWindow::new(r.window_xy_m, r.window_theta_rad);
+            if let Some(m) = self.local_map.register(&query, &estimate, &window)
+                && m.score >= r.min_score
+            {
+                filter.shift(&estimate, &m.pose);
+                estimate = m.pose;
+                if let (Some(b), Some(field)) = (best_score, &self.field) {
+                    let at_match = mean_log_score(field, &beams, &m.pose).exp();
+                    best_score = Some(b.max(at_match));
+                }
+            }
+        }
+        timer.lap("refine");
 
         let mut kidnap_now = None;
         if self.config.stages.kidnap_recovery && !self.kidnapped {
@@ -448,7 +479,6 @@ impl Session {
         let may_update = !self.kidnapped
             && odometry_ok
             && (first || n_eff > filter.len() as f64 / 4.0 || self.config.stages.scan_refinement);
-        let mapping = self.config.mode != SessionMode::Localization;
         if let Some(s) = &scan
             && may_update
         {

@@ -1,0 +1,261 @@
+//! `dikslam run DATASET -o DIR`: plays a dataset through one `Session` and writes the
+//! trajectories, the map, the changes, the events and a report (with ATE/RPE when the dataset
+//! has a reference).
+
+use anyhow::{Context, bail};
+use clap::Args;
+use dikslam::datasets::{self, Format};
+use dikslam::eval::{Alignment, AteOptions, RpeOptions, Trajectory, ate, rpe};
+use dikslam::geometry::Pose2;
+use dikslam::slam::{Event, Session, SessionConfig};
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// A CARMEN log, a TUM RGB-D folder or a simulator folder.
+    dataset: PathBuf,
+    /// auto, tum, carmen or sim.
+    #[arg(long, default_value = "auto", value_parser = clap::value_parser!(Format))]
+    format: Format,
+    /// dik (every stage) or baseline-mcl (the original Monte-Carlo localisation).
+    #[arg(long, default_value = "dik")]
+    preset: String,
+    /// A session configuration file (TOML or JSON) overriding the preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Seed of everything random (overrides the config's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output folder.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn load_config(args: &RunArgs) -> anyhow::Result<SessionConfig> {
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            if path.extension().is_some_and(|e| e == "json") {
+                serde_json::from_str(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
+            } else {
+                toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+            }
+        }
+        None => SessionConfig::preset(&args.preset)?,
+    };
+    if let Some(seed) = args.seed {
+        cfg.seed = seed;
+    }
+    Ok(cfg)
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn timing_summary(samples: &BTreeMap<String, Vec<f64>>) -> Value {
+    let mut out = serde_json::Map::new();
+    for (stage, v) in samples {
+        let mut s = v.clone();
+        s.sort_by(f64::total_cmp);
+        let mean = s.iter().sum::<f64>() / s.len().max(1) as f64;
+        out.insert(
+            stage.clone(),
+            json!({"mean": mean, "p50": percentile(&s, 0.5), "p99": percentile(&s, 0.99)}),
+        );
+    }
+    Value::Object(out)
+}
+
+fn write(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    let mut cfg = load_config(&args)?;
+    let data = datasets::open(&args.dataset, args.format)?;
+    let info = data.info()?;
+    cfg.sensors = data.sensor_config();
+    let mut session = Session::new(cfg)?;
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("creating {}", args.output.display()))?;
+
+    let bar = if std::io::stdout().is_terminal() && !args.json {
+        let b = indicatif::ProgressBar::new(info.frames as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let mut timings: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut status_counts: BTreeMap<String, usize> = BTreeMap::new();
+    let mut frames = 0usize;
+    let (mut first_stamp, mut last_stamp) = (None, 0.0);
+    let started = Instant::now();
+    for frame in data.frames()? {
+        let frame = frame?;
+        first_stamp.get_or_insert(frame.stamp);
+        last_stamp = frame.stamp;
+        let result = session.process(frame)?;
+        for t in &result.timings {
+            timings.entry(t.stage.clone()).or_default().push(t.ms);
+        }
+        let status = serde_json::to_value(result.status)?;
+        *status_counts
+            .entry(status.as_str().unwrap_or("unknown").to_string())
+            .or_default() += 1;
+        frames += 1;
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    if frames == 0 {
+        bail!("{}: the dataset has no frames", args.dataset.display());
+    }
+
+    let base: Vec<(f64, Pose2)> = session.trajectory();
+    let base_traj = Trajectory::from_planar(base.iter().copied());
+    let mount = session.config().sensors.camera_mount;
+    let has_camera = info.kind == "tum";
+    let sensor_traj = if has_camera {
+        Trajectory {
+            poses: base
+                .iter()
+                .map(|(t, p)| dikslam::eval::TimedPose {
+                    stamp: *t,
+                    pose: mount.camera_pose(p),
+                })
+                .collect(),
+        }
+    } else {
+        let lidar = session
+            .config()
+            .sensors
+            .lidar
+            .map_or_else(Pose2::identity, |l| l.mount);
+        Trajectory::from_planar(base.iter().map(|(t, p)| (*t, p.compose(&lidar))))
+    };
+    sensor_traj.write_tum(&args.output.join("trajectory.tum"))?;
+    base_traj.write_tum(&args.output.join("base_trajectory.tum"))?;
+
+    let map = session.occupancy_map();
+    write(&args.output.join("map.pgm"), map.to_pgm())?;
+    write(&args.output.join("map.yaml"), map.ros_yaml("map.pgm"))?;
+    write(&args.output.join("map.png"), map.to_png()?)?;
+    let changes = session.changes();
+    write(
+        &args.output.join("changes.json"),
+        serde_json::to_string_pretty(&changes)?,
+    )?;
+    write(
+        &args.output.join("events.json"),
+        serde_json::to_string_pretty(session.events())?,
+    )?;
+
+    let mut report = serde_json::Map::new();
+    report.insert("dataset".into(), json!(args.dataset.display().to_string()));
+    report.insert("preset".into(), json!(args.preset));
+    report.insert("frames".into(), json!(frames));
+    report.insert("keyframes".into(), json!(session.keyframes().len()));
+    let duration = last_stamp - first_stamp.unwrap_or(last_stamp);
+    report.insert("fps".into(), json!(frames as f64 / wall_s.max(1e-9)));
+    report.insert("wall_s".into(), json!(wall_s));
+    report.insert(
+        "real_time_factor".into(),
+        json!(if duration > 0.0 {
+            duration / wall_s.max(1e-9)
+        } else {
+            0.0
+        }),
+    );
+    report.insert("status_counts".into(), json!(status_counts));
+    if let Some(reference) = data.reference()? {
+        let est = if has_camera { &sensor_traj } else { &base_traj };
+        let options = AteOptions {
+            alignment: Alignment::Se3,
+            ..AteOptions::default()
+        };
+        let a = ate(&reference, est, &options)?;
+        report.insert("ate_rmse_m".into(), json!(a.stats.rmse));
+        report.insert("ate_max_m".into(), json!(a.stats.max));
+        if let Ok(r) = rpe(&reference, est, &RpeOptions::default()) {
+            report.insert("rpe_trans_rmse_m".into(), json!(r.stats.rmse));
+        }
+        if let Some(odo) = data.odometry()?
+            && let Ok(o) = ate(&reference, &odo, &options)
+        {
+            report.insert("odometry_ate_rmse_m".into(), json!(o.stats.rmse));
+        }
+    }
+    let kidnap_events = session
+        .events()
+        .iter()
+        .filter(|e| matches!(e, Event::KidnapDetected { .. }))
+        .count();
+    report.insert(
+        "kidnaps".into(),
+        json!({
+            "events": 0, "detected": 0, "recovered": 0,
+            "detect_frames": [], "recover_frames": [],
+            "false_alarms": kidnap_events,
+        }),
+    );
+    report.insert(
+        "changes".into(),
+        json!({
+            "truth": 0, "detected": changes.len(), "true_positive": 0,
+            "false_positive": changes.len(), "rate": Value::Null, "precision": Value::Null,
+        }),
+    );
+    report.insert(
+        "loop_closures".into(),
+        json!(
+            session
+                .events()
+                .iter()
+                .filter(|e| matches!(e, Event::LoopClosed { .. }))
+                .count()
+        ),
+    );
+    report.insert("timings_ms".into(), timing_summary(&timings));
+    let report = Value::Object(report);
+    write(
+        &args.output.join("report.json"),
+        serde_json::to_string_pretty(&report)?,
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "{frames} frames in {wall_s:.2} s; outputs in {}",
+            args.output.display()
+        );
+        if let Some(a) = report.get("ate_rmse_m") {
+            println!(
+                "ATE RMSE {a} m (odometry {})",
+                report["odometry_ate_rmse_m"]
+            );
+        }
+    }
+    Ok(())
+}
