@@ -19,16 +19,25 @@ struct Cli {
 enum Command {
     /// Print the sensor configuration a session uses by default, as JSON.
     Sensors,
+    /// Trajectory errors (ATE, RPE) with evo's options and numbers.
+    Eval(cli::eval::EvalArgs),
+    /// Plan a path with D* Lite on a ROS map_server map (YAML + PGM), written as JSON.
+    Plan(cli::plan::PlanArgs),
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
     /// Run SLAM on a dataset and write trajectories, map, changes, events and a report.
     Run(cli::run::RunArgs),
+    /// Simulate the built-in building (or a world file) and write a dataset folder.
+    Sim(cli::sim::SimArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sensors => cli::sensors::run(),
+        Command::Eval(args) => cli::eval::run(args),
+        Command::Plan(args) => cli::plan::run(args),
         Command::Dataset(args) => cli::dataset::run(args),
         Command::Run(args) => cli::run::run(args),
+        Command::Sim(args) => cli::sim::run(args),
     }
 }

@@ -2,4 +2,7 @@
 
 pub mod dataset;
 pub mod run;
+pub mod eval;
+pub mod plan;
 pub mod sensors;
+pub mod sim;

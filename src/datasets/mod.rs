@@ -3,11 +3,13 @@
 
 pub mod carmen;
 mod error;
+pub mod sim_folder;
 mod text;
 pub mod tum;
 
 pub use carmen::CarmenLog;
 pub use error::DatasetError;
+pub use sim_folder::SimFolder;
 pub use tum::TumFolder;
 
 use crate::eval::Trajectory;
@@ -81,10 +83,7 @@ pub fn open(path: &Path, format: Format) -> Result<Box<dyn Dataset>, DatasetErro
     match format {
         Format::Carmen => Ok(Box::new(CarmenLog::open(path)?)),
         Format::Tum => Ok(Box::new(TumFolder::open(path)?)),
-        Format::Sim => Err(DatasetError::Unsupported {
-            path: path.to_path_buf(),
-            reason: "the simulator folder reader is not part of this build yet".into(),
-        }),
+        Format::Sim => Ok(Box::new(SimFolder::open(path)?)),
         // `detect` never answers `Auto`, so this recurses once.
         Format::Auto => open(path, detect(path)?),
     }
@@ -97,6 +96,9 @@ const SNIFF_LINES: usize = 200;
 pub fn detect(path: &Path) -> Result<Format, DatasetError> {
     let meta = std::fs::metadata(path).map_err(|e| DatasetError::io(path, e))?;
     if meta.is_dir() {
+        if sim_folder::is_sim_folder(path) {
+            return Ok(Format::Sim);
+        }
         if path.join("rgb.txt").is_file() || path.join("depth.txt").is_file() {
             return Ok(Format::Tum);
         }
@@ -118,4 +120,49 @@ pub fn detect(path: &Path) -> Result<Format, DatasetError> {
             "no CARMEN message (ODOM, FLASER, ROBOTLASER1, PARAM) in the first {SNIFF_LINES} lines; pass --format to choose a reader"
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_parse_by_name() {
+        assert_eq!("CARMEN".parse::<Format>(), Ok(Format::Carmen));
+        assert_eq!("tum".parse::<Format>(), Ok(Format::Tum));
+        assert!("rosbag".parse::<Format>().unwrap_err().contains("unknown"));
+    }
+
+    #[test]
+    fn detect_tells_carmen_files_and_tum_folders_apart() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("a.log");
+        std::fs::write(&log, "# header\nODOM 0 0 0 0 0 0 1 h 1\n").unwrap();
+        assert_eq!(detect(&log).unwrap(), Format::Carmen);
+        let other = dir.path().join("b.txt");
+        std::fs::write(&other, "hello\n").unwrap();
+        assert!(matches!(
+            detect(&other),
+            Err(DatasetError::Unsupported { .. })
+        ));
+        assert!(matches!(
+            detect(dir.path()),
+            Err(DatasetError::Unsupported { .. })
+        ));
+        std::fs::write(dir.path().join("rgb.txt"), "# none\n").unwrap();
+        assert_eq!(detect(dir.path()).unwrap(), Format::Tum);
+        assert!(matches!(
+            detect(&dir.path().join("missing")),
+            Err(DatasetError::Io { .. })
+        ));
+    }
+
+    #[test]
+    fn open_refuses_a_log_without_scans_with_a_clear_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("a.log");
+        std::fs::write(&log, "ODOM 0 0 0 0 0 0 1 h 1\n").unwrap();
+        let err = open(&log, Format::Auto).err().unwrap();
+        assert!(err.to_string().contains("no FLASER"), "{err}");
+    }
 }
