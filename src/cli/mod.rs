@@ -3,6 +3,7 @@
 pub mod dataset;
 pub mod eval;
 pub mod plan;
+pub mod run;
 pub mod sensors;
 pub mod serve;
 pub mod sim;

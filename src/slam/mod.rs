@@ -6,11 +6,14 @@ pub mod dynamic_grid;
 pub mod keyframes;
 pub mod kidnap;
 pub mod likelihood_field;
+pub mod local_map;
 pub mod loop_filter;
 pub mod map_render;
 pub mod mcl;
 mod occupancy_map;
 mod pipeline;
+pub mod pose_graph;
+pub mod scan_descriptor;
 pub mod scan_matcher;
 #[cfg(test)]
 pub(crate) mod synthetic_room;
