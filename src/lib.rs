@@ -5,3 +5,4 @@
 pub mod geometry;
 pub mod sensors;
 pub mod slam;
+pub mod vision;
