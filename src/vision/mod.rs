@@ -1,6 +1,7 @@
 //! Vision: illumination filters (shadow, highlight) on parallel bands, and Fourier signatures
 //! for place recognition.
 
+pub mod filters;
 pub mod signature;
 
 pub use signature::{Signature, SignatureConfig, SignatureError, dis, sim, sim_abs};

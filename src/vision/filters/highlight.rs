@@ -1,0 +1,504 @@
+//! Highlight (specular) filter (§4): dark channel (3×3 min of the min channel), valley-emphasis
+//! threshold with a floor and a maximum area, then specular-to-diffuse with the maximum diffuse
+//! chromaticity propagated from neighbouring diffuse pixels, or the offset fallback.
+
+use serde::{Deserialize, Serialize};
+
+use super::bands::{Bands, for_each_band_mut, map_bands};
+use super::components::label_8;
+use super::morphology::dilate3;
+use super::threshold::valley_emphasis;
+use super::{FilterError, Mask};
+use crate::sensors::RgbImage;
+
+/// Parameters of §4 (defaults from its table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct HighlightConfig {
+    pub patch_radius_px: usize,
+    pub t_floor: u8,
+    pub max_mask_frac: f64,
+    pub dark_px: u8,
+    pub sat_px: u8,
+    pub eps_lambda: f64,
+}
+
+impl Default for HighlightConfig {
+    fn default() -> Self {
+        Self {
+            patch_radius_px: 1,
+            t_floor: 180,
+            max_mask_frac: 0.15,
+            dark_px: 20,
+            sat_px: 250,
+            eps_lambda: 0.03,
+        }
+    }
+}
+
+impl HighlightConfig {
+    /// Refuses parameters outside their meaningful ranges.
+    pub fn validate(&self) -> Result<(), FilterError> {
+        let bad = |f: &str, why: &str| Err(FilterError::config(format!("highlight.{f}"), why));
+        if self.patch_radius_px > 32 {
+            return bad("patch_radius_px", "must be at most 32");
+        }
+        if !(self.max_mask_frac > 0.0 && self.max_mask_frac <= 1.0) {
+            return bad("max_mask_frac", "must be in (0, 1]");
+        }
+        if !(0.0..1.0 / 3.0).contains(&self.eps_lambda) {
+            return bad("eps_lambda", "must be in [0, 1/3)");
+        }
+        Ok(())
+    }
+}
+
+/// Why the frame's highlight mask is empty, if it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HighlightVerdict {
+    Highlights,
+    NoThreshold,
+    BelowFloor,
+    MaskTooLarge,
+}
+
+/// What the highlight filter did to one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HighlightReport {
+    /// Valley-emphasis threshold t* of the dark channel (mask = D > t*).
+    pub dark_threshold: Option<u8>,
+    /// Top of the empty valley above t*, the level compared with `t_floor`.
+    pub valley_top: Option<u8>,
+    pub verdict: HighlightVerdict,
+    pub components: usize,
+    pub masked_px: usize,
+    /// Masked pixels corrected by the chromatic model, and by the offset fallback.
+    pub chromatic_px: usize,
+    pub fallback_px: usize,
+    pub pixels_changed: usize,
+}
+
+/// The filtered image, its highlight mask and the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HighlightOutput {
+    pub image: RgbImage,
+    pub mask: Mask,
+    pub report: HighlightReport,
+}
+
+/// §4 step 5, chromatic case: s = (max I − Λ·ΣI)/(1 − 3Λ), clamped to [0, min I].
+pub fn specular_chromatic(px: [u8; 3], lambda_max: f64) -> f64 {
+    let f = px.map(f64::from);
+    let (mx, mn, sum) = (
+        f[0].max(f[1]).max(f[2]),
+        f[0].min(f[1]).min(f[2]),
+        f[0] + f[1] + f[2],
+    );
+    ((mx - lambda_max * sum) / (1.0 - 3.0 * lambda_max)).clamp(0.0, mn)
+}
+
+/// §4 fallback: s = max(0, min I − m_ref).
+pub fn specular_fallback(px: [u8; 3], m_ref: u8) -> f64 {
+    f64::from(px[0].min(px[1]).min(px[2]).saturating_sub(m_ref))
+}
+
+/// Subtracts `s` from every channel, rounding to the nearest level.
+fn remove(px: [u8; 3], s: f64) -> [u8; 3] {
+    px.map(|c| (f64::from(c) - s).round().clamp(0.0, 255.0) as u8)
+}
+
+/// 1-D min filter of radius r (window clipped at the ends): van Herk/Gil-Werman, O(1) per sample.
+pub fn min_filter_1d(src: &[u8], r: usize, out: &mut [u8], g: &mut Vec<u8>, hbuf: &mut Vec<u8>) {
+    let n = src.len();
+    if r == 0 || n == 0 {
+        out[..n].copy_from_slice(src);
+        return;
+    }
+    let k = 2 * r + 1;
+    // Pad with 255 on both sides so clipped windows are plain windows.
+    let m = n + 2 * r;
+    let blocks = m.div_ceil(k) * k;
+    g.clear();
+    g.resize(blocks, 255);
+    hbuf.clear();
+    hbuf.resize(blocks, 255);
+    let at = |i: usize| if i >= r && i - r < n { src[i - r] } else { 255 };
+    for b in (0..blocks).step_by(k) {
+        let mut acc = 255u8;
+        for (i, gi) in g[b..b + k].iter_mut().enumerate() {
+            acc = acc.min(at(b + i));
+            *gi = acc;
+        }
+        let mut acc = 255u8;
+        for (i, hi) in hbuf[b..b + k].iter_mut().enumerate().rev() {
+            acc = acc.min(at(b + i));
+            *hi = acc;
+        }
+    }
+    // Window of padded positions [x, x + k − 1] for output x.
+    for (x, o) in out[..n].iter_mut().enumerate() {
+        *o = hbuf[x].min(g[x + k - 1]);
+    }
+}
+
+/// Runs the highlight filter on `bands` bands; every band count gives the same output.
+pub fn highlight_filter(
+    img: &RgbImage,
+    cfg: &HighlightConfig,
+    bands: Bands,
+) -> Result<HighlightOutput, FilterError> {
+    cfg.validate()?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let n = w * h;
+    let raw = img.as_raw();
+    let r = cfg.patch_radius_px;
+    // Step 1: min channel, horizontal then vertical min filter.
+    let mut horiz = vec![0u8; n];
+    for_each_band_mut(&mut horiz, w.max(1), bands, |rows, out| {
+        let (mut g, mut hb) = (Vec::new(), Vec::new());
+        let mut mins = vec![0u8; w];
+        for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
+            for (m, p) in mins
+                .iter_mut()
+                .zip(raw[v * w * 3..(v + 1) * w * 3].chunks_exact(3))
+            {
+                *m = p[0].min(p[1]).min(p[2]);
+            }
+            min_filter_1d(&mins, r, row_out, &mut g, &mut hb);
+        }
+    });
+    let mut dark = vec![0u8; n];
+    for_each_band_mut(&mut dark, w.max(1), bands, |rows, out| {
+        for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
+            row_out.copy_from_slice(&horiz[v * w..(v + 1) * w]);
+            for nv in v.saturating_sub(r)..(v + r + 1).min(h) {
+                if nv != v {
+                    for (o, &x) in row_out.iter_mut().zip(&horiz[nv * w..(nv + 1) * w]) {
+                        *o = (*o).min(x);
+                    }
+                }
+            }
+        }
+    });
+    drop(horiz);
+    // Step 2: valley-emphasis threshold of the dark-channel histogram, with the guards.
+    let mut hist = [0u64; 256];
+    for part in map_bands(h, bands, |rows| {
+        let mut hh = [0u64; 256];
+        for &d in &dark[rows.start * w..rows.end * w] {
+            hh[d as usize] += 1;
+        }
+        hh
+    }) {
+        for (a, b) in hist.iter_mut().zip(part.iter()) {
+            *a += b;
+        }
+    }
+    let t = valley_emphasis(&hist).map(|t| t as u8);
+    let masked_px = t.map_or(0, |t| hist[t as usize + 1..].iter().sum::<u64>() as usize);
+    // Every level in the empty valley above t* gives the same mask, so the floor is checked
+    // against the valley's top (one below the dimmest masked level), not its bottom.
+    let valley_top = t.map(|t| {
+        (t as usize + 1..256)
+            .find(|&i| hist[i] > 0)
+            .map_or(255, |i| i - 1) as u8
+    });
+    let verdict = match (t, valley_top) {
+        (None, _) | (_, None) => HighlightVerdict::NoThreshold,
+        (Some(_), Some(top)) if top < cfg.t_floor => HighlightVerdict::BelowFloor,
+        _ if masked_px as f64 > cfg.max_mask_frac * n as f64 => HighlightVerdict::MaskTooLarge,
+        _ => HighlightVerdict::Highlights,
+    };
+    let mut report = HighlightReport {
+        dark_threshold: t,
+        valley_top,
+        verdict,
+        components: 0,
+        masked_px: 0,
+        chromatic_px: 0,
+        fallback_px: 0,
+        pixels_changed: 0,
+    };
+    let (Some(t), HighlightVerdict::Highlights) = (t, verdict) else {
+        return Ok(HighlightOutput {
+            image: img.clone(),
+            mask: Mask::empty(w, h),
+            report,
+        });
+    };
+    let mut mask: Vec<u8> = dark.iter().map(|&d| u8::from(d > t)).collect();
+    drop(dark);
+    // The min filter erodes a highlight by r_p; dilating back by r_p restores its extent, so
+    // its still-specular rim is corrected and not taken as a diffuse source.
+    for _ in 0..r {
+        mask = dilate3(&mask, w, h, bands);
+    }
+    let masked_px = mask.iter().filter(|&&m| m != 0).count();
+    let labels = label_8(&mask, w, h, bands);
+    // Steps 3–4: sources are unmasked, not dark, not clipped; Λ_max spreads into the mask by BFS.
+    let is_source = |p: usize| {
+        let px = &raw[p * 3..p * 3 + 3];
+        mask[p] == 0
+            && u32::from(px[0]) + u32::from(px[1]) + u32::from(px[2]) >= 3 * u32::from(cfg.dark_px)
+            && px.iter().all(|&c| c < cfg.sat_px)
+    };
+    let sigma_max = |p: usize| {
+        let px = &raw[p * 3..p * 3 + 3];
+        let sum = f64::from(px[0]) + f64::from(px[1]) + f64::from(px[2]);
+        f64::from(px[0].max(px[1]).max(px[2])) / sum
+    };
+    let mut lambda = vec![f64::NAN; n];
+    let mut frontier = Vec::new();
+    let mut src_hist = vec![[0u32; 256]; labels.count + 1];
+    let mut src_seen = vec![0u32; n];
+    for p in 0..n {
+        if mask[p] == 0 {
+            continue;
+        }
+        let (u, v) = (p % w, p / w);
+        let l = labels.labels[p];
+        for q in neighbours(u, v, w, h) {
+            if is_source(q) {
+                if lambda[p].is_nan() {
+                    lambda[p] = sigma_max(q);
+                }
+                if src_seen[q] != l {
+                    src_seen[q] = l;
+                    let px = &raw[q * 3..q * 3 + 3];
+                    src_hist[l as usize][px[0].min(px[1]).min(px[2]) as usize] += 1;
+                }
+            }
+        }
+        if !lambda[p].is_nan() {
+            frontier.push(p);
+        }
+    }
+    drop(src_seen);
+    let mut next = Vec::new();
+    while !frontier.is_empty() {
+        next.clear();
+        for &p in &frontier {
+            for q in neighbours(p % w, p / w, w, h) {
+                if mask[q] != 0 && lambda[q].is_nan() {
+                    lambda[q] = lambda[p];
+                    next.push(q);
+                }
+            }
+        }
+        std::mem::swap(&mut frontier, &mut next);
+    }
+    // m_ref per component: median min channel of its sources, else of all sources, else of all.
+    let global = {
+        let mut gh = [0u32; 256];
+        for p in 0..n {
+            if is_source(p) {
+                let px = &raw[p * 3..p * 3 + 3];
+                gh[px[0].min(px[1]).min(px[2]) as usize] += 1;
+            }
+        }
+        if gh.iter().all(|&c| c == 0) {
+            for px in raw.chunks_exact(3) {
+                gh[px[0].min(px[1]).min(px[2]) as usize] += 1;
+            }
+        }
+        median(&gh)
+    };
+    let m_ref: Vec<u8> = src_hist
+        .iter()
+        .map(|hh| {
+            if hh.iter().any(|&c| c > 0) {
+                median(hh)
+            } else {
+                global
+            }
+        })
+        .collect();
+    // Step 5: specular-to-diffuse per masked pixel.
+    let mut out = raw.clone();
+    let third = 1.0 / 3.0;
+    let counts = std::sync::Mutex::new([0usize; 3]);
+    for_each_band_mut(&mut out, w * 3, bands, |rows, px| {
+        let base = rows.start * w;
+        let mut c = [0usize; 3];
+        for (i, p) in px.chunks_exact_mut(3).enumerate() {
+            let g = base + i;
+            if mask[g] == 0 {
+                continue;
+            }
+            let pix = [p[0], p[1], p[2]];
+            let lam = lambda[g];
+            let clipped = pix.iter().any(|&x| x >= cfg.sat_px);
+            let s = if !clipped && lam.is_finite() && lam >= third + cfg.eps_lambda {
+                c[0] += 1;
+                specular_chromatic(pix, lam)
+            } else {
+                c[1] += 1;
+                specular_fallback(pix, m_ref[labels.labels[g] as usize])
+            };
+            let q = remove(pix, s);
+            if q != pix {
+                c[2] += 1;
+            }
+            p.copy_from_slice(&q);
+        }
+        if let Ok(mut t) = counts.lock() {
+            for k in 0..3 {
+                t[k] += c[k];
+            }
+        }
+    });
+    let [chromatic_px, fallback_px, pixels_changed] = counts.into_inner().unwrap_or([0; 3]);
+    report.components = labels.count;
+    report.masked_px = masked_px;
+    report.chromatic_px = chromatic_px;
+    report.fallback_px = fallback_px;
+    report.pixels_changed = pixels_changed;
+    let image = RgbImage::from_raw(w as u32, h as u32, out)
+        .ok_or_else(|| FilterError::config("image", "buffer does not match its size"))?;
+    Ok(HighlightOutput {
+        image,
+        mask: Mask::from_bits(w, h, mask),
+        report,
+    })
+}
+
+/// The in-image 8-neighbours of (u, v), as pixel indices, in a fixed order.
+fn neighbours(u: usize, v: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
+    [
+        (-1isize, -1isize),
+        (0, -1),
+        (1, -1),
+        (-1, 0),
+        (1, 0),
+        (-1, 1),
+        (0, 1),
+        (1, 1),
+    ]
+    .into_iter()
+    .filter_map(move |(du, dv)| {
+        let (nu, nv) = (u as isize + du, v as isize + dv);
+        (nu >= 0 && nv >= 0 && (nu as usize) < w && (nv as usize) < h)
+            .then(|| nv as usize * w + nu as usize)
+    })
+}
+
+/// The lower median of a 256-bin histogram (0 if empty).
+fn median(h: &[u32; 256]) -> u8 {
+    let total: u64 = h.iter().map(|&c| u64::from(c)).sum();
+    let mut acc = 0u64;
+    for (i, &c) in h.iter().enumerate() {
+        acc += u64::from(c);
+        if 2 * acc >= total && total > 0 {
+            return i as u8;
+        }
+    }
+    0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    #[test]
+    fn worked_chromatic_and_fallback() {
+        let px = [230, 140, 80];
+        let lam = 180.0 / 300.0;
+        let s = specular_chromatic(px, lam);
+        assert!((s - 50.0).abs() < 1e-9);
+        assert_eq!(remove(px, s), [180, 90, 30]);
+        let s = specular_fallback([250, 248, 245], 120);
+        assert_eq!(s, 125.0);
+        assert_eq!(remove([250, 248, 245], s), [125, 123, 120]);
+    }
+
+    #[test]
+    fn worked_dark_channel_1d() {
+        let mut out = [0u8; 5];
+        min_filter_1d(
+            &[180, 245, 235, 60, 20],
+            1,
+            &mut out,
+            &mut Vec::new(),
+            &mut Vec::new(),
+        );
+        assert_eq!(out, [180, 180, 60, 20, 20]);
+        let src: Vec<u8> = (0..50u32).map(|i| ((i * 97) % 251) as u8).collect();
+        for r in 0..6 {
+            let mut got = vec![0u8; src.len()];
+            min_filter_1d(&src, r, &mut got, &mut Vec::new(), &mut Vec::new());
+            for (x, &g) in got.iter().enumerate() {
+                let lo = x.saturating_sub(r);
+                let hi = (x + r + 1).min(src.len());
+                assert_eq!(g, *src[lo..hi].iter().min().unwrap(), "r {r} x {x}");
+            }
+        }
+    }
+
+    fn wall_with_spot(spot: bool) -> RgbImage {
+        RgbImage::from_fn(120, 90, |u, v| {
+            let d2 = (u as i32 - 60).pow(2) + (v as i32 - 45).pow(2);
+            let base = [160.0, 140.0, 125.0];
+            let ws = if spot && d2 < 100 { 85.0 } else { 0.0 };
+            let shade = 0.9 + 0.1 * ((u + v) % 7) as f64 / 7.0;
+            Rgb(base.map(|c: f64| (c * shade + ws).round().min(255.0) as u8))
+        })
+    }
+
+    #[test]
+    fn spot_is_found_and_removed() {
+        let img = wall_with_spot(true);
+        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(
+            out.report.verdict,
+            HighlightVerdict::Highlights,
+            "{:?}",
+            out.report
+        );
+        assert!(
+            out.mask.count() > 100 && out.mask.count() < 320,
+            "{}",
+            out.mask.count()
+        );
+        let centre = out.image.get_pixel(60, 45).0;
+        assert!(centre[2] < 135, "{centre:?}");
+        assert!(out.report.chromatic_px > 0);
+        assert_eq!(
+            highlight_filter(&img, &HighlightConfig::default(), Bands::new(3)).unwrap(),
+            out
+        );
+    }
+
+    #[test]
+    fn frames_without_highlights_get_an_empty_mask() {
+        let img = wall_with_spot(false);
+        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0);
+        assert_eq!(out.image, img);
+        let white = RgbImage::from_pixel(40, 30, Rgb([240, 240, 240]));
+        assert_eq!(
+            highlight_filter(&white, &HighlightConfig::default(), Bands::SERIAL)
+                .unwrap()
+                .mask
+                .count(),
+            0
+        );
+        let black = RgbImage::new(40, 30);
+        assert_eq!(
+            highlight_filter(&black, &HighlightConfig::default(), Bands::SERIAL)
+                .unwrap()
+                .mask
+                .count(),
+            0
+        );
+        assert!(
+            highlight_filter(
+                &RgbImage::new(0, 0),
+                &HighlightConfig::default(),
+                Bands::SERIAL
+            )
+            .is_ok()
+        );
+    }
+}
