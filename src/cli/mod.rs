@@ -1,6 +1,8 @@
 //! One file per subcommand: argument parsing and printing; the work happens in the library.
 
 pub mod dataset;
+pub mod eval;
 pub mod filter;
+pub mod plan;
 pub mod sensors;
 pub mod signature;
