@@ -7,5 +7,6 @@ pub mod eval;
 pub mod geometry;
 pub mod nav;
 pub mod sensors;
+pub mod sim;
 pub mod slam;
 pub mod vision;

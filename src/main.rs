@@ -29,6 +29,8 @@ enum Command {
     Filter(cli::filter::FilterArgs),
     /// Compare two images by their Fourier signatures (Dis and Sim_abs).
     Signature(cli::signature::SignatureArgs),
+    /// Simulate the built-in building (or a world file) and write a dataset folder.
+    Sim(cli::sim::SimArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -39,5 +41,6 @@ fn main() -> anyhow::Result<()> {
         Command::Dataset(args) => cli::dataset::run(args),
         Command::Filter(args) => cli::filter::run(args),
         Command::Signature(args) => cli::signature::run(args),
+        Command::Sim(args) => cli::sim::run(args),
     }
 }

@@ -6,3 +6,4 @@ pub mod filter;
 pub mod plan;
 pub mod sensors;
 pub mod signature;
+pub mod sim;
