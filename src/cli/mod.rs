@@ -4,6 +4,7 @@ pub mod dataset;
 pub mod eval;
 pub mod filter;
 pub mod plan;
+pub mod run;
 pub mod sensors;
 pub mod signature;
 pub mod sim;
