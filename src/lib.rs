@@ -12,3 +12,4 @@ pub mod service;
 pub mod sim;
 pub mod slam;
 pub mod store;
+pub mod vision;

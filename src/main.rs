@@ -25,6 +25,10 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
+    /// Remove shadows and highlights from an image; optionally write the masks.
+    Filter(cli::filter::FilterArgs),
+    /// Compare two images by their Fourier signatures (Dis and Sim_abs).
+    Signature(cli::signature::SignatureArgs),
     /// Run SLAM on a dataset and write trajectories, map, changes, events and a report.
     Run(cli::run::RunArgs),
     /// Simulate the built-in building (or a world file) and write a dataset folder.
@@ -39,6 +43,8 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => cli::eval::run(args),
         Command::Plan(args) => cli::plan::run(args),
         Command::Dataset(args) => cli::dataset::run(args),
+        Command::Filter(args) => cli::filter::run(args),
+        Command::Signature(args) => cli::signature::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::Sim(args) => cli::sim::run(args),
         Command::Serve(args) => cli::serve::run(args),

@@ -2,8 +2,10 @@
 
 pub mod dataset;
 pub mod eval;
+pub mod filter;
 pub mod plan;
 pub mod run;
 pub mod sensors;
 pub mod serve;
+pub mod signature;
 pub mod sim;
