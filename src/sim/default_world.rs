@@ -403,7 +403,7 @@ fn add_lamps(lamps: &mut Vec<Lamp>) {
             x_m: x,
             y_m: y,
             intensity: 3.2,
-            range_m: 6.0,
+            range_m: 8.0,
         })
     };
     for k in 0..11 {

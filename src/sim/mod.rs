@@ -53,3 +53,6 @@ pub use scenarios::{
     SimOptions, SunSetting,
 };
 pub use world::World;
+
+#[cfg(test)]
+mod tests;

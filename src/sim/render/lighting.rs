@@ -26,8 +26,12 @@ pub const SHADOW_FRACTION: f64 = 0.3;
 pub const HIGHLIGHT_THRESHOLD: f32 = 0.2;
 /// Irradiance of the sun on a surface facing it, in ambient units.
 pub const SUN_INTENSITY: f64 = 1.1;
-/// Specular reflections of small bright sources are brighter than their diffuse light.
-const SPEC_GAIN: f64 = 3.0;
+/// Brightness of a lamp's mirror image per unit lamp intensity. A reflection shows the lamp's
+/// radiance, which does not fall off with distance, so the specular term has no 1/d² (it only
+/// fades out towards the lamp's range).
+const LAMP_SPECULAR: f64 = 0.3;
+/// Brightness of the sun's mirror image.
+const SUN_SPECULAR: f64 = 1.5;
 /// Offset of shadow-ray origins along the normal, against self-intersection.
 const RAY_EPS: f64 = 1e-4;
 
@@ -243,8 +247,7 @@ pub fn shade(
         if glossy {
             let h = normalize([l[0] + view[0], l[1] + view[1], l[2] + view[2]]);
             let nh = dot(n, h).max(0.0);
-            spec +=
-                f64::from(mat.specular) * nh.powf(f64::from(mat.shininess)) * SPEC_GAIN * strength;
+            spec += f64::from(mat.specular) * nh.powf(f64::from(mat.shininess)) * strength;
         }
     };
     if lighting.lamps_on
@@ -271,7 +274,11 @@ pub fn shade(
             match lamp_path(scene, origin, lamp.pos, scratch) {
                 Path::Lit => {
                     received += e;
-                    add_spec(l, strength);
+                    let x2 = x * x;
+                    add_spec(
+                        l,
+                        LAMP_SPECULAR * lamp.intensity * (1.0 - x2 * x2 * x2 * x2),
+                    );
                 }
                 Path::Occluded => blocked += e,
                 Path::NotReached => {}
@@ -286,7 +293,7 @@ pub fn shade(
             match sun_path(scene, origin, s, scratch) {
                 Path::Lit => {
                     received += e;
-                    add_spec(s, SUN_INTENSITY);
+                    add_spec(s, SUN_SPECULAR);
                 }
                 Path::Occluded => blocked += e,
                 Path::NotReached => {}
