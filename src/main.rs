@@ -25,6 +25,8 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Inspect a dataset (CARMEN log, TUM RGB-D folder): info, reference and odometry as TUM files.
     Dataset(cli::dataset::DatasetArgs),
+    /// Run SLAM on a dataset and write trajectories, map, changes, events and a report.
+    Run(cli::run::RunArgs),
     /// Simulate the built-in building (or a world file) and write a dataset folder.
     Sim(cli::sim::SimArgs),
 }
@@ -35,6 +37,7 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => cli::eval::run(args),
         Command::Plan(args) => cli::plan::run(args),
         Command::Dataset(args) => cli::dataset::run(args),
+        Command::Run(args) => cli::run::run(args),
         Command::Sim(args) => cli::sim::run(args),
     }
 }

@@ -3,5 +3,6 @@
 pub mod dataset;
 pub mod eval;
 pub mod plan;
+pub mod run;
 pub mod sensors;
 pub mod sim;
