@@ -1,7 +1,7 @@
 //! Reference maps: metadata, the grid in compressed row chunks, and the keyframes.
 
-use super::codec::{decode_grid_chunk, encode_grid_chunk, encode_scan, encode_signature};
-use super::sessions::keyframe_from_row;
+use super::codec::{decode_grid_chunk, encode_grid_chunk};
+use super::sessions::{insert_keyframe, keyframe_from_row};
 use super::{
     GridRecord, MapId, MapSummary, NewReferenceMap, Store, StoreError, StoredReferenceMap,
     now_unix_s, to_u32, to_u64,
@@ -55,23 +55,14 @@ impl Store {
                 .await?;
         }
         for k in &map.keyframes {
-            sqlx::query(
+            insert_keyframe(
+                &mut tx,
                 "insert into map_keyframes (map_id, idx, stamp_s, x_m, y_m, theta_rad,
                      mount_x_m, mount_y_m, mount_theta_rad, scan, signature)
                  values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                &id,
+                k,
             )
-            .bind(&id)
-            .bind(i64::from(k.idx))
-            .bind(k.stamp_s)
-            .bind(k.pose.x)
-            .bind(k.pose.y)
-            .bind(k.pose.theta)
-            .bind(k.sensor_mount.x)
-            .bind(k.sensor_mount.y)
-            .bind(k.sensor_mount.theta)
-            .bind(encode_scan(&k.scan))
-            .bind(encode_signature(&k.signature))
-            .execute(&mut *tx)
             .await?;
         }
         tx.commit().await?;

@@ -122,23 +122,14 @@ impl Store {
                 .await?;
             }
             for k in &f.keyframes {
-                sqlx::query(
+                insert_keyframe(
+                    &mut tx,
                     "insert or replace into keyframes (session_id, idx, stamp_s, x_m, y_m, theta_rad,
                      mount_x_m, mount_y_m, mount_theta_rad, scan, signature)
                      values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    &sid,
+                    k,
                 )
-                .bind(&sid)
-                .bind(i64::from(k.idx))
-                .bind(k.stamp_s)
-                .bind(k.pose.x)
-                .bind(k.pose.y)
-                .bind(k.pose.theta)
-                .bind(k.sensor_mount.x)
-                .bind(k.sensor_mount.y)
-                .bind(k.sensor_mount.theta)
-                .bind(encode_scan(&k.scan))
-                .bind(encode_signature(&k.signature))
-                .execute(&mut *tx)
                 .await?;
             }
         }
@@ -283,6 +274,30 @@ fn pose_from_row(r: &SqliteRow) -> Result<PoseRecord, StoreError> {
             qw: r.try_get("cam_qw")?,
         },
     })
+}
+
+/// Runs one keyframe insert; `sql` names the table (a session's or a map's) and binds the owner id first.
+pub(super) async fn insert_keyframe(
+    tx: &mut Transaction<'_, Sqlite>,
+    sql: &'static str,
+    owner_id: &str,
+    k: &KeyframeRecord,
+) -> Result<(), StoreError> {
+    sqlx::query(sql)
+        .bind(owner_id)
+        .bind(i64::from(k.idx))
+        .bind(k.stamp_s)
+        .bind(k.pose.x)
+        .bind(k.pose.y)
+        .bind(k.pose.theta)
+        .bind(k.sensor_mount.x)
+        .bind(k.sensor_mount.y)
+        .bind(k.sensor_mount.theta)
+        .bind(encode_scan(&k.scan))
+        .bind(encode_signature(&k.signature))
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
 }
 
 pub(super) fn keyframe_from_row(r: &SqliteRow) -> Result<KeyframeRecord, StoreError> {
