@@ -77,6 +77,7 @@ pub fn reference_map(stored: StoredReferenceMap) -> Result<ReferenceMap, ApiErro
             pose: k.pose,
             scan: k.scan,
             sensor_mount: k.sensor_mount,
+            signature: None,
         })
         .collect();
     Ok(ReferenceMap {

@@ -3,6 +3,7 @@
 
 use crate::geometry::Pose2;
 use crate::sensors::Scan;
+use crate::vision::Signature;
 use serde::{Deserialize, Serialize};
 
 /// A stored view of a place: where it was taken and what was seen.
@@ -17,6 +18,9 @@ pub struct Keyframe {
     /// Pose of the scan's sensor in the base frame.
     #[serde(default)]
     pub sensor_mount: Pose2,
+    /// The Fourier signature (§11) of the keyframe's camera image, when it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signature: Option<Signature>,
 }
 
 impl Keyframe {
@@ -72,6 +76,17 @@ impl AnchoredTrajectory {
 
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
+    }
+
+    /// Re-expresses every entry after the keyframe list was re-based: anchors move up by
+    /// `anchor_offset`, and unanchored poses are moved by `transform` into the new map frame.
+    pub fn rebase(&mut self, anchor_offset: usize, transform: &Pose2) {
+        for e in &mut self.entries {
+            match e.anchor.as_mut() {
+                Some(a) => *a += anchor_offset,
+                None => e.relative = transform.compose(&e.relative),
+            }
+        }
     }
 
     /// Every frame's (stamp, pose) with the keyframes' current poses.

@@ -120,12 +120,26 @@ impl LikelihoodField {
         occupied_cells: usize,
     ) -> Self {
         let sq = squared_edt(mask, width, height);
+        // Squared distances between cell centres are whole numbers of cells², so the distance
+        // and the score of every cell come from a table over d² up to d_max².
+        let cap = ((model.d_max_m / resolution_m).powi(2).ceil() as usize).min(1 << 20);
+        let table: Vec<(f32, f32)> = (0..=cap)
+            .map(|d2| {
+                let d = ((d2 as f64).sqrt() * resolution_m).min(model.d_max_m);
+                (d as f32, model.score(d).ln() as f32)
+            })
+            .collect();
+        let far = (model.d_max_m as f32, model.score(model.d_max_m).ln() as f32);
         let mut distance_m = Vec::with_capacity(sq.len());
         let mut log_score = Vec::with_capacity(sq.len());
         for d2 in sq {
-            let d = (d2.sqrt() * resolution_m).min(model.d_max_m);
-            distance_m.push(d as f32);
-            log_score.push(model.score(d).ln() as f32);
+            let (d, l) = if d2 < cap as f64 {
+                table[d2.round() as usize]
+            } else {
+                far
+            };
+            distance_m.push(d);
+            log_score.push(l);
         }
         Self {
             origin,

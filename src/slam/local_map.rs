@@ -10,8 +10,11 @@ use crate::geometry::Pose2;
 /// The matcher reference over a set of keyframes.
 pub struct LocalMap {
     reference: Option<ScanReference>,
-    /// Id of the newest keyframe included when the reference was built.
-    built_for: Option<usize>,
+    /// Newest keyframe and focus when the reference was built.
+    built_for: Option<(usize, Option<(usize, usize)>)>,
+    /// After a relocalisation: the keyframe the robot was found at, and the first keyframe made
+    /// afterwards. The submap is that keyframe's neighbourhood plus the newer keyframes.
+    focus: Option<(usize, usize)>,
 }
 
 /// The points of keyframes `ids` in the map frame, thinned to one per `voxel_m` square.
@@ -34,6 +37,7 @@ impl LocalMap {
         Self {
             reference: None,
             built_for: None,
+            focus: None,
         }
     }
 
@@ -43,16 +47,39 @@ impl LocalMap {
         self.built_for = None;
     }
 
-    /// Rebuilds the reference from the newest `count` keyframes if a keyframe was added.
+    /// Centres the submap on `keyframe` until enough keyframes from `first_new` on exist.
+    pub fn focus(&mut self, keyframe: usize, first_new: usize) {
+        self.focus = Some((keyframe, first_new));
+        self.invalidate();
+    }
+
+    /// Rebuilds the reference from the newest `count` keyframes (or, after a relocalisation,
+    /// the found keyframe's neighbourhood and the newer ones) if a keyframe was added.
     pub fn update(&mut self, keyframes: &[Keyframe], count: usize, cfg: &ScanMatcherConfig) {
-        let newest = keyframes.len().checked_sub(1);
-        if newest == self.built_for && self.reference.is_some() {
+        let len = keyframes.len();
+        if self
+            .focus
+            .is_some_and(|(_, first_new)| len >= first_new + count)
+        {
+            self.focus = None;
+        }
+        let Some(newest) = len.checked_sub(1) else {
+            return;
+        };
+        if self.built_for == Some((newest, self.focus)) && self.reference.is_some() {
             return;
         }
-        let start = keyframes.len().saturating_sub(count);
-        let pts = keyframe_points(keyframes, start..keyframes.len(), cfg.voxel_m);
+        let pts = match self.focus {
+            Some((centre, first_new)) => {
+                let half = count / 2;
+                let around = centre.saturating_sub(half)..(centre + half + 1).min(len);
+                let newer = first_new.min(len)..len;
+                keyframe_points(keyframes, around.chain(newer), cfg.voxel_m)
+            }
+            None => keyframe_points(keyframes, len.saturating_sub(count)..len, cfg.voxel_m),
+        };
         self.reference = ScanReference::new(&pts, cfg).ok();
-        self.built_for = newest;
+        self.built_for = Some((newest, self.focus));
     }
 
     /// Registers the query (base-frame points) around `guess`.

@@ -8,12 +8,17 @@ use super::keyframes::{AnchoredTrajectory, Keyframe};
 use super::kidnap::{KidnapCause, KidnapDetector};
 use super::likelihood_field::{BeamModel, LikelihoodField};
 use super::local_map::LocalMap;
+use super::loop_closure::LoopCloser;
 use super::map_render::{render_keyframes, to_occupancy_map};
 use super::mcl::{BeamSet, Particle, ParticleFilter, mean_log_score};
 use super::occupancy_map::OccupancyMap;
+use super::place_recognition::{Candidate, PlaceIndex, rank_signatures, verify};
+use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::{Pose2, Pose3};
-use crate::sensors::{Frame, Scan, SensorError};
+use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
+use crate::vision::filters::{FilterConfig, filter_frame};
+use crate::vision::{Signature, SignatureConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -102,6 +107,41 @@ pub struct ReferenceMap {
 struct StoredReference {
     id: String,
     map: ReferenceMap,
+    index: PlaceIndex,
+}
+
+/// A verified place: keyframe `keyframe` of the own map (`reference: None`) or of a stored map,
+/// and the base pose the match put the robot at, in that map's frame.
+struct Relocalisation {
+    reference: Option<usize>,
+    keyframe: usize,
+    pose: Pose2,
+}
+
+/// The best verified place if it explains at least `min_score` of the scan and no other place
+/// (over 2 m away, or in another map) comes within 0.1 of it: in a corridor, several places fit
+/// and none may be trusted (the §11 distinctiveness test, on verified scores).
+fn distinct_best(verified: Vec<(f64, Relocalisation)>, min_score: f64) -> Option<Relocalisation> {
+    let (i, best) = verified
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.0.total_cmp(&b.1.0).then(b.0.cmp(&a.0)))?;
+    let rival = verified.iter().enumerate().any(|(j, (score, r))| {
+        j != i
+            && *score > best.0 - 0.1
+            && (r.reference != best.1.reference || r.pose.distance(&best.1.pose) > 2.0)
+    });
+    if best.0 < min_score || rival {
+        return None;
+    }
+    verified.into_iter().nth(i).map(|v| v.1)
+}
+
+/// The planar measurement of one frame: a lidar scan, or the virtual scan of its depth image.
+struct Measurement {
+    scan: Scan,
+    mount: Pose2,
+    clear_ranges_m: Option<Vec<Option<f32>>>,
 }
 
 struct Timer {
@@ -151,6 +191,15 @@ pub struct Session {
     frames: usize,
     local_map: LocalMap,
     matcher: ScanMatcherConfig,
+    /// A coarser matcher for verifying places over wide windows.
+    verifier: ScanMatcherConfig,
+    place_index: PlaceIndex,
+    loop_closer: LoopCloser,
+    /// The keyframe the next keyframe is linked to in the pose graph (`None` after a kidnap,
+    /// until a relocalisation says where the robot is).
+    link_from: Option<usize>,
+    /// The stored map the session now lives in, once a match put it there.
+    adopted: Option<String>,
 }
 
 impl std::fmt::Debug for Session {
@@ -227,6 +276,16 @@ impl Session {
             frames: 0,
             local_map: LocalMap::new(),
             matcher: ScanMatcherConfig::default(),
+            verifier: ScanMatcherConfig {
+                resolution_m: 0.1,
+                blur_sigma_m: 0.1,
+                coarse_step_cells: 4,
+                ..ScanMatcherConfig::default()
+            },
+            place_index: PlaceIndex::default(),
+            loop_closer: LoopCloser::new(),
+            link_from: None,
+            adopted: None,
             config,
         })
     }
@@ -321,7 +380,8 @@ impl Session {
             ));
         }
         self.references.retain(|r| r.id != id);
-        self.references.push(StoredReference { id, map });
+        let index = PlaceIndex::build(&map.keyframes);
+        self.references.push(StoredReference { id, map, index });
         Ok(())
     }
 
@@ -352,6 +412,263 @@ impl Session {
             .map_or_else(Pose2::identity, |l| l.mount)
     }
 
+    /// The frame's planar measurement: its lidar scan, else the virtual scan of its depth image.
+    fn measurement(&self, frame: &Frame) -> Option<Measurement> {
+        if let Some(s) = &frame.scan {
+            return Some(Measurement {
+                scan: s.clone(),
+                mount: self.lidar_mount(),
+                clear_ranges_m: None,
+            });
+        }
+        let depth = frame.depth.as_ref()?;
+        let s = &self.config.sensors;
+        let vs = virtual_scan(
+            depth,
+            &s.camera,
+            &s.camera_mount,
+            &VirtualScanConfig::default(),
+        )
+        .ok()?;
+        Some(Measurement {
+            scan: vs.scan,
+            mount: vs.sensor_pose,
+            clear_ranges_m: Some(vs.clear_range_m),
+        })
+    }
+
+    /// The Fourier signature of the frame's image, after the illumination filters if they are on.
+    fn signature(&self, frame: &Frame) -> Option<Signature> {
+        let rgb = frame.rgb.as_ref()?;
+        let cfg = SignatureConfig::default();
+        if self.config.stages.filters {
+            let filtered = filter_frame(rgb, &FilterConfig::default()).ok()?;
+            Some(Signature::from_image(&filtered.image, &cfg))
+        } else {
+            Some(Signature::from_image(rgb, &cfg))
+        }
+    }
+
+    /// Whether the session should still look for itself in the stored maps.
+    fn wants_reference(&self) -> bool {
+        matches!(
+            self.config.mode,
+            SessionMode::Auto | SessionMode::Localization
+        ) && self.adopted.is_none()
+            && !self.references.is_empty()
+            && !self.kidnapped
+    }
+
+    /// §11: ranks keyframes by scan descriptor (and signature, with a camera), and verifies the
+    /// best by scan matching. Searches the own map after a kidnap, the stored maps until one is
+    /// adopted. The best verified candidate wins.
+    fn relocalise(
+        &self,
+        meas: &Measurement,
+        signature: Option<&Signature>,
+    ) -> Option<Relocalisation> {
+        let query = scan_points(&meas.scan, &meas.mount);
+        if query.len() < 20 {
+            return None;
+        }
+        let desc = ScanDescriptor::from_scan(&meas.scan, meas.mount);
+        let kcfg = &self.config.keyframes;
+        let min_score = (kcfg.verify_min_score + 0.1).min(0.95);
+        let mut verified: Vec<(f64, Relocalisation)> = Vec::new();
+        let mut consider =
+            |reference: Option<usize>, keyframes: &[Keyframe], index: &PlaceIndex| {
+                let mut tries: Vec<(Candidate, SearchWindow)> = index
+                    .rank(keyframes, &desc, |_| true, 3)
+                    .into_iter()
+                    .map(|c| (c, SearchWindow::new(1.5, 30f64.to_radians())))
+                    .collect();
+                if let Some(sig) = signature {
+                    tries.extend(
+                        rank_signatures(keyframes, sig, |_| true, kcfg.signature_min_sim, 2)
+                            .into_iter()
+                            .map(|c| (c, SearchWindow::new(1.5, 45f64.to_radians()))),
+                    );
+                }
+                for (c, window) in tries {
+                    if let Some(m) = verify(
+                        keyframes,
+                        c.keyframe,
+                        2,
+                        &query,
+                        &c.guess,
+                        &window,
+                        &self.verifier,
+                    ) {
+                        verified.push((
+                            m.score,
+                            Relocalisation {
+                                reference,
+                                keyframe: c.keyframe,
+                                pose: m.pose,
+                            },
+                        ));
+                    }
+                }
+            };
+        if self.kidnapped && !self.keyframes.is_empty() {
+            consider(None, &self.keyframes, &self.place_index);
+        }
+        if self.wants_reference() {
+            for (i, r) in self.references.iter().enumerate() {
+                consider(Some(i), &r.map.keyframes, &r.index);
+            }
+        }
+        distinct_best(verified, min_score)
+    }
+
+    /// Puts the robot at a verified place: re-seeds the particles there (§11 step 3, tight,
+    /// because the place was verified by a scan match) and links the next keyframe to it.
+    fn apply_relocalisation(&mut self, r: Relocalisation, stamp: f64) -> Event {
+        if let Some(i) = r.reference {
+            self.adopt(i, &r, stamp);
+        }
+        if let Some(f) = self.filter.as_mut() {
+            f.reseed(
+                &[(r.pose, 1.0)],
+                0.05,
+                2f64.to_radians(),
+                0.0,
+                0.0,
+                &mut self.rng,
+            );
+        }
+        self.pose = r.pose;
+        self.link_from = Some(r.keyframe);
+        self.local_map.focus(r.keyframe, self.keyframes.len());
+        self.field = None;
+        self.kidnapped = false;
+        self.kidnap.reset();
+        Event::Relocalised {
+            stamp,
+            map_id: self.adopted.clone(),
+            pose: r.pose,
+        }
+    }
+
+    /// Moves the session into stored map `index`: its keyframes come first, the session's own
+    /// keyframes follow moved into its frame, and the changes are measured against it.
+    fn adopt(&mut self, index: usize, r: &Relocalisation, stamp: f64) {
+        let Some(reference) = self.references.get(index) else {
+            return;
+        };
+        let transform = r.pose.compose(&self.pose.inverse());
+        let n_ref = reference.map.keyframes.len();
+        // Stored stamps come from another day: shift them so the map is as fresh as now.
+        let last = reference
+            .map
+            .keyframes
+            .iter()
+            .map(|k| k.stamp)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let shift = stamp - 1.0 - last;
+        let mut keyframes: Vec<Keyframe> = reference
+            .map
+            .keyframes
+            .iter()
+            .enumerate()
+            .map(|(i, k)| Keyframe {
+                id: i,
+                stamp: k.stamp + shift,
+                ..k.clone()
+            })
+            .collect();
+        render_keyframes(&mut self.grid, &keyframes);
+        self.snapshot = Some(ReferenceSnapshot::take(&self.grid));
+        let mut closer = LoopCloser::new();
+        for i in 0..n_ref {
+            let linked = closer.add_keyframe(&keyframes[..=i], None).and_then(|()| {
+                if i == 0 {
+                    Ok(())
+                } else {
+                    let d = keyframes[i - 1].pose.between(&keyframes[i].pose);
+                    closer.add_link(i - 1, i, d)
+                }
+            });
+            if linked.is_err() {
+                return;
+            }
+        }
+        let own = std::mem::take(&mut self.keyframes);
+        for (j, k) in own.into_iter().enumerate() {
+            keyframes.push(Keyframe {
+                id: n_ref + j,
+                pose: transform.compose(&k.pose),
+                ..k
+            });
+            let link = if j == 0 { r.keyframe } else { n_ref + j - 1 };
+            if closer
+                .add_keyframe(&keyframes[..=n_ref + j], Some(link))
+                .is_err()
+            {
+                return;
+            }
+        }
+        for k in &keyframes[n_ref..] {
+            self.grid
+                .insert_scan(&k.sensor_pose(), &k.scan, None, k.stamp);
+        }
+        self.trajectory.rebase(n_ref, &transform);
+        self.place_index = PlaceIndex::build(&keyframes);
+        self.loop_closer = closer;
+        self.keyframes = keyframes;
+        self.adopted = Some(reference.id.clone());
+    }
+
+    /// Adds a keyframe at the current pose and links it into the pose graph.
+    fn add_keyframe(&mut self, meas: &Measurement, stamp: f64, signature: Option<Signature>) {
+        let id = self.keyframes.len();
+        self.keyframes.push(Keyframe {
+            id,
+            stamp,
+            pose: self.pose,
+            scan: meas.scan.clone(),
+            sensor_mount: meas.mount,
+            signature,
+        });
+        let link = self.link_from.filter(|_| id > 0);
+        if self.loop_closer.add_keyframe(&self.keyframes, link).is_ok() {
+            self.link_from = Some(id);
+        }
+        self.place_index.push(&self.keyframes[id]);
+    }
+
+    /// Looks for a loop for the newest keyframe; on a verified one, optimises the pose graph,
+    /// moves the estimate with the newest keyframe, and re-renders the map if it moved.
+    fn close_loop(&mut self, stamp: f64) -> Option<Event> {
+        let c = self.loop_closer.search(
+            &self.keyframes,
+            &self.place_index,
+            &self.config.keyframes,
+            &self.verifier,
+        )?;
+        self.loop_closer.add_closure(&self.keyframes, &c).ok()?;
+        let before = self.keyframes.get(c.to)?.pose;
+        let moved = self.loop_closer.optimise(&mut self.keyframes).ok()?;
+        let after = self.keyframes.get(c.to)?.pose;
+        let pose = after.compose(&before.between(&self.pose));
+        if let Some(f) = self.filter.as_mut() {
+            f.shift(&self.pose, &pose);
+        }
+        self.pose = pose;
+        self.local_map.invalidate();
+        if moved > 0.05 {
+            self.rerender_map();
+        }
+        if self.snapshot.is_none() {
+            self.take_reference_snapshot();
+        }
+        Some(Event::LoopClosed {
+            stamp,
+            from_keyframe: c.from,
+            to_keyframe: c.to,
+        })
+    }
+
     /// Processes one frame. Frames must come in time order; a refused frame changes nothing.
     pub fn process(&mut self, frame: Frame) -> Result<FrameResult, SlamError> {
         validate_frame(&frame, self.last_stamp)?;
@@ -369,11 +686,13 @@ impl Session {
             self.seen_odometry = true;
         }
         let odometry_ok = frame.odometry.is_some() || !self.seen_odometry;
-        let mount = self.lidar_mount();
-        let scan: Option<Scan> = frame.scan.clone();
-        let returns: Vec<(f64, f32)> = scan
+        let meas = self.measurement(&frame);
+        let mount = meas
             .as_ref()
-            .map_or_else(Vec::new, |s| s.returns().collect());
+            .map_or_else(|| self.lidar_mount(), |m| m.mount);
+        let returns: Vec<(f64, f32)> = meas
+            .as_ref()
+            .map_or_else(Vec::new, |m| m.scan.returns().collect());
         let beams = BeamSet::from_returns(&returns, self.config.mcl.max_beams, &mount);
         timer.lap("measurement");
 
@@ -423,6 +742,7 @@ impl Session {
 
         let mut best_score = None;
         let mut n_eff = filter.len() as f64;
+        let particles = filter.len() as f64;
         if !beams.is_empty()
             && let Some(field) = &self.field
             && field.occupied_cells() >= 50
@@ -434,17 +754,16 @@ impl Session {
         let mut estimate = filter.estimate();
         timer.lap("correct");
 
-        let mapping = self.config.mode != SessionMode::Localization;
         if self.config.stages.scan_refinement
             && !first
             && !self.kidnapped
-            && let Some(s) = &scan
+            && let Some(m) = &meas
             && !self.keyframes.is_empty()
         {
             let r = self.config.refine;
             self.local_map
                 .update(&self.keyframes, r.submap_keyframes, &self.matcher);
-            let query = scan_points(s, &mount);
+            let query = scan_points(&m.scan, &m.mount);
             let window = SearchWindow::new(r.window_xy_m, r.window_theta_rad);
             if let Some(m) = self.local_map.register(&query, &estimate, &window)
                 && m.score >= r.min_score
@@ -457,6 +776,7 @@ impl Session {
                 }
             }
         }
+        self.pose = estimate;
         timer.lap("refine");
 
         let mut kidnap_now = None;
@@ -471,25 +791,48 @@ impl Session {
         self.client_kidnap_flag = false;
         if let Some(cause) = kidnap_now {
             self.kidnapped = true;
+            self.link_from = None;
             events.push(Event::KidnapDetected { stamp, cause });
         }
         timer.lap("kidnap");
 
-        self.pose = estimate;
+        let mut signature = None;
+        let mut relocalised = false;
+        let searching = (self.kidnapped && self.config.stages.kidnap_recovery)
+            || (self.wants_reference() && self.frames % 2 == 0);
+        if searching && let Some(m) = &meas {
+            signature = self.signature(&frame);
+            if let Some(r) = self.relocalise(m, signature.as_ref()) {
+                events.push(self.apply_relocalisation(r, stamp));
+                relocalised = true;
+            }
+        }
+        timer.lap("relocalise");
+
         let may_update = !self.kidnapped
             && odometry_ok
-            && (first || n_eff > filter.len() as f64 / 4.0 || self.config.stages.scan_refinement);
-        if let Some(s) = &scan
+            && (first || n_eff > particles / 4.0 || self.config.stages.scan_refinement);
+        if let Some(m) = &meas
             && may_update
         {
-            self.grid
-                .insert_scan(&self.pose.compose(&mount), s, None, stamp);
+            self.grid.insert_scan(
+                &self.pose.compose(&m.mount),
+                &m.scan,
+                m.clear_ranges_m.as_deref(),
+                stamp,
+            );
         }
         timer.lap("map_update");
 
-        if let Some(s) = &scan
+        let mapping = match self.config.mode {
+            SessionMode::Localization => self.adopted.is_none(),
+            SessionMode::Mapping | SessionMode::Auto => true,
+        };
+        let mut keyframe_added = false;
+        if let Some(m) = &meas
             && !self.kidnapped
             && mapping
+            && (self.keyframes.is_empty() || self.link_from.is_some())
         {
             let need_kf = match self.keyframes.last() {
                 None => true,
@@ -500,25 +843,38 @@ impl Session {
                 }
             };
             if need_kf {
-                self.keyframes.push(Keyframe {
-                    id: self.keyframes.len(),
-                    stamp,
-                    pose: self.pose,
-                    scan: s.clone(),
-                    sensor_mount: mount,
-                });
+                if signature.is_none() {
+                    signature = self.signature(&frame);
+                }
+                self.add_keyframe(m, stamp, signature.take());
+                keyframe_added = true;
             }
         }
         timer.lap("keyframes");
 
+        if keyframe_added
+            && self.config.stages.loop_closure
+            && let Some(e) = self.close_loop(stamp)
+        {
+            events.push(e);
+        }
+        timer.lap("loop_closure");
+
         self.status = if self.kidnapped {
             TrackingStatus::Kidnapped
+        } else if relocalised {
+            TrackingStatus::Relocalised
+        } else if self.wants_reference() && self.config.mode == SessionMode::Localization {
+            TrackingStatus::Lost
         } else if best_score.is_none() && self.frames < 1 {
             TrackingStatus::Initialising
         } else {
             TrackingStatus::Tracking
         };
-        let anchor = self.keyframes.last().map(|k| (k.id, &k.pose));
+        let anchor = self
+            .link_from
+            .and_then(|i| self.keyframes.get(i))
+            .map(|k| (k.id, &k.pose));
         self.trajectory.push(stamp, &self.pose, anchor);
         self.last_stamp = Some(stamp);
         self.frames += 1;

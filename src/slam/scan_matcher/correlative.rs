@@ -37,6 +37,44 @@ pub(crate) struct Window {
     pub(crate) theta_step_rad: f64,
 }
 
+/// out[k] = max of src[k .. k+step) along one line (`len` values from `start`, `stride` apart),
+/// the window cut at the line's end. Van Herk / Gil-Werman: three comparisons per value.
+fn forward_window_max(
+    src: &[f32],
+    out: &mut [f32],
+    start: usize,
+    stride: usize,
+    len: usize,
+    step: usize,
+) {
+    let at = |k: usize| start + k * stride;
+    // suffix[k]: max from k to the end of k's block; prefix[k]: max from k's block start to k.
+    let mut suffix = vec![0f32; len];
+    let mut prefix = vec![0f32; len];
+    for b in (0..len).step_by(step) {
+        let end = (b + step).min(len);
+        let mut m = 0f32;
+        for k in b..end {
+            m = m.max(src[at(k)]);
+            prefix[k] = m;
+        }
+        let mut m = 0f32;
+        for k in (b..end).rev() {
+            m = m.max(src[at(k)]);
+            suffix[k] = m;
+        }
+    }
+    for k in 0..len {
+        let last = (k + step - 1).min(len - 1);
+        // In k's own block the window runs to the block's end: the suffix alone.
+        out[at(k)] = if last / step == k / step {
+            suffix[k]
+        } else {
+            suffix[k].max(prefix[last])
+        };
+    }
+}
+
 impl LookupTables {
     /// Rasterises `points` at `res_m` with a Gaussian of `sigma_m`; `max_cells` bounds the size.
     pub(crate) fn new(
@@ -65,23 +103,33 @@ impl LookupTables {
             return None;
         }
         let mut fine = vec![0f32; cols * rows];
+        // The Gaussian is separable: per point, one weight per column and one per row.
         let inv2s2 = 1.0 / (2.0 * sigma_m * sigma_m);
+        let side = (2 * radius_cells + 1) as usize;
+        let mut wx = vec![0f64; side];
+        let mut wy = vec![0f64; side];
         for p in points {
             let cx = ((p[0] - origin[0]) / res_m).floor() as i64;
             let cy = ((p[1] - origin[1]) / res_m).floor() as i64;
+            for d in -radius_cells..=radius_cells {
+                let k = (d + radius_cells) as usize;
+                let xc = origin[0] + ((cx + d) as f64 + 0.5) * res_m - p[0];
+                let yc = origin[1] + ((cy + d) as f64 + 0.5) * res_m - p[1];
+                wx[k] = (-xc * xc * inv2s2).exp();
+                wy[k] = (-yc * yc * inv2s2).exp();
+            }
             for dy in -radius_cells..=radius_cells {
                 let r = cy + dy;
                 if r < 0 || r >= rows as i64 {
                     continue;
                 }
-                let yc = origin[1] + (r as f64 + 0.5) * res_m - p[1];
+                let vy = wy[(dy + radius_cells) as usize];
                 for dx in -radius_cells..=radius_cells {
                     let c = cx + dx;
                     if c < 0 || c >= cols as i64 {
                         continue;
                     }
-                    let xc = origin[0] + (c as f64 + 0.5) * res_m - p[0];
-                    let v = (-(xc * xc + yc * yc) * inv2s2).exp() as f32;
+                    let v = (vy * wx[(dx + radius_cells) as usize]) as f32;
                     let cell = &mut fine[r as usize * cols + c as usize];
                     if v > *cell {
                         *cell = v;
@@ -93,22 +141,11 @@ impl LookupTables {
         // coarse(c, r) = max of fine over [c, c+step) × [r, r+step): separable running maxima.
         let mut along_x = vec![0f32; cols * rows];
         for r in 0..rows {
-            let row = &fine[r * cols..(r + 1) * cols];
-            for c in 0..cols {
-                let end = (c + step).min(cols);
-                along_x[r * cols + c] = row[c..end].iter().copied().fold(0.0, f32::max);
-            }
+            forward_window_max(&fine, &mut along_x, r * cols, 1, cols, step);
         }
         let mut coarse = vec![0f32; cols * rows];
-        for r in 0..rows {
-            let end = (r + step).min(rows);
-            for c in 0..cols {
-                let mut m = 0f32;
-                for rr in r..end {
-                    m = m.max(along_x[rr * cols + c]);
-                }
-                coarse[r * cols + c] = m;
-            }
+        for c in 0..cols {
+            forward_window_max(&along_x, &mut coarse, c, cols, rows, step);
         }
         Some(Self {
             origin,
@@ -217,6 +254,32 @@ impl LookupTables {
             theta: w.theta + (ti as i64 - n_theta) as f64 * w.theta_step_rad,
             response: f64::from(v) / points.len() as f64,
         })
+    }
+}
+
+#[cfg(test)]
+mod window_max_tests {
+    use super::forward_window_max;
+
+    #[test]
+    fn matches_the_direct_maximum_for_every_step_and_stride() {
+        let src: Vec<f32> = (0..37).map(|i| ((i * 7919) % 23) as f32).collect();
+        for step in 1..9 {
+            let mut out = vec![0f32; src.len()];
+            forward_window_max(&src, &mut out, 0, 1, src.len(), step);
+            for k in 0..src.len() {
+                let end = (k + step).min(src.len());
+                let direct = src[k..end].iter().copied().fold(0.0, f32::max);
+                assert_eq!(out[k], direct, "step {step} at {k}");
+            }
+        }
+        // A column of a 3-wide grid: every third value from 1.
+        let mut out = vec![0f32; src.len()];
+        forward_window_max(&src, &mut out, 1, 3, 12, 4);
+        assert_eq!(
+            out[1],
+            [1, 4, 7, 10].iter().map(|&i| src[i]).fold(0.0, f32::max)
+        );
     }
 }
 

@@ -1,0 +1,270 @@
+//! Loop closure, beyond the thesis: each new keyframe is matched against older keyframes that
+//! are near it (by pose) or alike it (by scan descriptor); a verified match becomes a robust edge
+//! of the SE(2) pose graph over the keyframes, whose optimisation moves every keyframe.
+
+use super::config::KeyframeConfig;
+use super::keyframes::Keyframe;
+use super::place_recognition::{Candidate, PlaceIndex, verify};
+use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
+use super::scan_descriptor::ScanDescriptor;
+use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
+use crate::geometry::Pose2;
+use nalgebra::Matrix3;
+
+/// A verified loop: keyframe `to` (the new one) seen from keyframe `from`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Closure {
+    pub from: usize,
+    pub to: usize,
+    /// `to`'s base pose in the map frame, as the match found it.
+    pub pose: Pose2,
+    /// Fraction of `to`'s beams explained by `from`'s neighbourhood at that pose.
+    pub score: f64,
+}
+
+/// The pose graph over the keyframes and the path length travelled up to each.
+#[derive(Debug, Clone, Default)]
+pub struct LoopCloser {
+    graph: PoseGraph,
+    path_m: Vec<f64>,
+}
+
+/// Information of a front-end link over `d`: σ grows with the distance and the turn.
+fn link_information(d: &Pose2) -> Matrix3<f64> {
+    let dist = d.x.hypot(d.y);
+    let s_xy = 0.02 + 0.03 * dist;
+    let s_th = 0.3f64.to_radians() + 0.03 * d.theta.abs();
+    Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        1.0 / (s_xy * s_xy),
+        1.0 / (s_xy * s_xy),
+        1.0 / (s_th * s_th),
+    ))
+}
+
+/// Information of a verified loop edge (σ 5 cm, 1°).
+fn loop_information() -> Matrix3<f64> {
+    let s_th = 1f64.to_radians();
+    Matrix3::from_diagonal(&nalgebra::Vector3::new(400.0, 400.0, 1.0 / (s_th * s_th)))
+}
+
+impl LoopCloser {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of keyframes in the graph.
+    pub fn len(&self) -> usize {
+        self.graph.nodes().len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.graph.nodes().is_empty()
+    }
+
+    /// Adds the newest keyframe of `keyframes`, linked to keyframe `link` by the front end's
+    /// relative pose (a keyframe without a link only makes sense as the first one).
+    pub fn add_keyframe(
+        &mut self,
+        keyframes: &[Keyframe],
+        link: Option<usize>,
+    ) -> Result<(), PoseGraphError> {
+        let Some(new) = keyframes.last() else {
+            return Ok(());
+        };
+        let index = self.graph.add_node(new.pose)?;
+        let mut path = 0.0;
+        if let Some(from) = link.and_then(|l| keyframes.get(l))
+            && from.id != index
+        {
+            let d = from.pose.between(&new.pose);
+            self.graph.add_edge(Edge {
+                from: from.id,
+                to: index,
+                measurement: d,
+                information: link_information(&d),
+                kind: EdgeKind::Odometry,
+            })?;
+            path = self.path_m.get(from.id).copied().unwrap_or(0.0) + d.x.hypot(d.y);
+        }
+        self.path_m.push(path);
+        Ok(())
+    }
+
+    /// Adds a fixed-strength link between two keyframes whose relative pose is known exactly
+    /// (e.g. consecutive keyframes of a stored map).
+    pub fn add_link(&mut self, from: usize, to: usize, d: Pose2) -> Result<(), PoseGraphError> {
+        self.graph
+            .add_edge(Edge {
+                from,
+                to,
+                measurement: d,
+                information: Matrix3::from_diagonal_element(1e6),
+                kind: EdgeKind::Odometry,
+            })
+            .map(|_| ())
+    }
+
+    /// Looks for a loop for the newest keyframe: older keyframes (at least `min_gap` back)
+    /// within a radius that grows with the path since them, and the nearest by descriptor;
+    /// each is verified by matching against its neighbourhood. The best verified one wins.
+    pub fn search(
+        &self,
+        keyframes: &[Keyframe],
+        index: &PlaceIndex,
+        cfg: &KeyframeConfig,
+        matcher: &ScanMatcherConfig,
+    ) -> Option<Closure> {
+        let k = keyframes.len().checked_sub(1)?;
+        let newest = &keyframes[k];
+        let limit = k.checked_sub(cfg.loop_min_gap)?;
+        let path_k = self.path_m.get(k).copied().unwrap_or(0.0);
+        let radius = |j: usize| {
+            (1.0 + 0.05 * (path_k - self.path_m.get(j).copied().unwrap_or(0.0))).min(8.0)
+        };
+        // Only keyframes at least 10 m of path back: nearer ones are the local map's business.
+        let old_enough = |j: usize| path_k - self.path_m.get(j).copied().unwrap_or(0.0) > 10.0;
+        let mut near: Vec<(f64, usize)> = (0..limit)
+            .filter(|&j| old_enough(j))
+            .map(|j| (keyframes[j].pose.distance(&newest.pose), j))
+            .filter(|&(d, j)| d < radius(j))
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut tries: Vec<(Candidate, SearchWindow, f64)> = Vec::new();
+        for (_, j) in near {
+            if tries.len() == 2 {
+                break;
+            }
+            if tries.iter().all(|t| t.0.keyframe.abs_diff(j) > 4) {
+                let w = radius(j).min(2.0);
+                tries.push((
+                    Candidate {
+                        keyframe: j,
+                        guess: newest.pose,
+                        distance: 0.0,
+                    },
+                    SearchWindow::new(w, 20f64.to_radians()),
+                    cfg.verify_min_score,
+                ));
+            }
+        }
+        let query_desc = ScanDescriptor::from_scan(&newest.scan, newest.sensor_mount);
+        for c in index.rank(keyframes, &query_desc, |j| j < limit && old_enough(j), 1) {
+            if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4) {
+                // A place found by appearance alone must explain more of the scan.
+                tries.push((
+                    c,
+                    SearchWindow::new(1.5, 25f64.to_radians()),
+                    (cfg.verify_min_score + 0.1).min(0.95),
+                ));
+            }
+        }
+        let query = scan_points(&newest.scan, &newest.sensor_mount);
+        tries
+            .into_iter()
+            .filter_map(|(c, window, min_score)| {
+                let m = verify(keyframes, c.keyframe, 2, &query, &c.guess, &window, matcher)?;
+                // The correction must be one the drift since keyframe j can explain.
+                let plausible = m.pose.distance(&newest.pose) < radius(c.keyframe);
+                (m.score >= min_score && plausible).then_some(Closure {
+                    from: c.keyframe,
+                    to: k,
+                    pose: m.pose,
+                    score: m.score,
+                })
+            })
+            .max_by(|a, b| a.score.total_cmp(&b.score).then(b.from.cmp(&a.from)))
+    }
+
+    /// Adds a verified closure as a loop edge.
+    pub fn add_closure(
+        &mut self,
+        keyframes: &[Keyframe],
+        c: &Closure,
+    ) -> Result<(), PoseGraphError> {
+        let from = keyframes
+            .get(c.from)
+            .ok_or(PoseGraphError::UnknownNode(c.from))?;
+        self.graph
+            .add_edge(Edge {
+                from: c.from,
+                to: c.to,
+                measurement: from.pose.between(&c.pose),
+                information: loop_information(),
+                kind: EdgeKind::Loop,
+            })
+            .map(|_| ())
+    }
+
+    /// Optimises the graph and writes the poses back into `keyframes`; returns the largest
+    /// translation any keyframe moved, in metres.
+    pub fn optimise(&mut self, keyframes: &mut [Keyframe]) -> Result<f64, PoseGraphError> {
+        for (i, k) in keyframes.iter().enumerate().take(self.len()) {
+            self.graph.set_node(i, k.pose)?;
+        }
+        self.graph.optimize(&OptimizerConfig::default())?;
+        let mut moved: f64 = 0.0;
+        for (k, p) in keyframes.iter_mut().zip(self.graph.nodes()) {
+            moved = moved.max(k.pose.distance(p));
+            k.pose = *p;
+        }
+        Ok(moved)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kf(id: usize, pose: Pose2) -> Keyframe {
+        let ranges = vec![2.0f32; 90];
+        Keyframe {
+            id,
+            stamp: id as f64,
+            pose,
+            scan: crate::sensors::Scan::new(
+                0.0,
+                89f64.to_radians(),
+                1f64.to_radians(),
+                0.05,
+                20.0,
+                &ranges,
+            )
+            .unwrap(),
+            sensor_mount: Pose2::identity(),
+            signature: None,
+        }
+    }
+
+    #[test]
+    fn a_closure_pulls_a_drifted_square_back_together() {
+        // A 4 m square walked in 16 steps whose front-end links turn 2° too little each.
+        let mut kfs = Vec::new();
+        let mut lc = LoopCloser::new();
+        let mut est = Pose2::identity();
+        for i in 0..=16 {
+            if i > 0 {
+                let turn = if i % 4 == 0 {
+                    std::f64::consts::FRAC_PI_2
+                } else {
+                    0.0
+                };
+                est = est.compose(&Pose2::new(1.0, 0.0, turn - 2f64.to_radians()));
+            }
+            kfs.push(kf(i, est));
+            lc.add_keyframe(&kfs, i.checked_sub(1)).unwrap();
+        }
+        let end_error = kfs[16].pose.distance(&Pose2::identity());
+        assert!(end_error > 0.5, "{end_error}");
+        let c = Closure {
+            from: 0,
+            to: 16,
+            pose: Pose2::identity(),
+            score: 1.0,
+        };
+        lc.add_closure(&kfs, &c).unwrap();
+        let moved = lc.optimise(&mut kfs).unwrap();
+        assert!(moved > 0.5);
+        assert!(kfs[16].pose.distance(&Pose2::identity()) < 0.1);
+        assert_eq!(kfs[0].pose, Pose2::identity());
+    }
+}
