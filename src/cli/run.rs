@@ -5,9 +5,14 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use dikslam::datasets::{self, Format};
-use dikslam::eval::{Alignment, AteOptions, RpeOptions, Trajectory, ate, rpe};
+use dikslam::eval::{
+    Alignment, AteOptions, EngineFrame, KidnapCriteria, PlanarPoint, RpeOptions, Trajectory, ate,
+    rpe, score_changes, score_kidnaps,
+};
 use dikslam::geometry::Pose2;
-use dikslam::slam::{Event, Session, SessionConfig};
+use dikslam::sensors::Frame;
+use dikslam::sim::ScenarioTruth;
+use dikslam::slam::{ChangeRegion, Event, Session, SessionConfig, TrackingStatus};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -36,6 +41,113 @@ pub struct RunArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Which sensors to use: all, lidar (drop the images) or rgbd (drop the lidar scans).
+    #[arg(long, default_value = "all", value_parser = ["all", "lidar", "rgbd"])]
+    sensors: String,
+}
+
+/// Drops the streams the run was told not to use.
+fn restrict(mut frame: Frame, sensors: &str) -> Frame {
+    match sensors {
+        "lidar" => {
+            frame.rgb = None;
+            frame.depth = None;
+        }
+        "rgbd" => frame.scan = None,
+        _ => {}
+    }
+    frame
+}
+
+/// The engine's view of one frame, kept for scoring against the truth.
+struct FrameRecord {
+    stamp: f64,
+    kidnap_flag: bool,
+}
+
+/// Kidnap and change scores against a simulator's truth (§14.5), as `report.json` states them.
+fn score_truth(
+    truth: &ScenarioTruth,
+    base_truth: &Trajectory,
+    base_est: &Trajectory,
+    records: &[FrameRecord],
+    changes: &[ChangeRegion],
+) -> anyhow::Result<(Value, Value)> {
+    // Aligned (SE(3), as the ATE) truth and estimate, per frame by stamp.
+    let a = ate(
+        base_truth,
+        base_est,
+        &AteOptions {
+            alignment: Alignment::Se3,
+            ..AteOptions::default()
+        },
+    )?;
+    let planar = |p: &dikslam::geometry::Pose3| {
+        let t = p.translation.vector;
+        let (_, _, yaw) = p.rotation.euler_angles();
+        Pose2::new(t.x, t.y, yaw)
+    };
+    let by_stamp: BTreeMap<u64, (Pose2, Pose2)> = a
+        .aligned
+        .gt
+        .iter()
+        .zip(&a.aligned.est)
+        .map(|(g, e)| (e.stamp.to_bits(), (planar(&g.pose), planar(&e.pose))))
+        .collect();
+    let (mut gt, mut engine) = (Vec::new(), Vec::new());
+    for r in records {
+        let Some((g, e)) = by_stamp.get(&r.stamp.to_bits()) else {
+            bail!("no truth for the frame at {}", r.stamp);
+        };
+        gt.push(*g);
+        engine.push(EngineFrame {
+            kidnap_flag: r.kidnap_flag,
+            pose: *e,
+        });
+    }
+    let frames: Vec<usize> = truth.kidnaps.iter().map(|k| k.frame_index).collect();
+    let criteria = KidnapCriteria {
+        detect_within_frames: 5,
+        ..KidnapCriteria::default()
+    };
+    let k = score_kidnaps(&frames, &gt, &engine, &criteria)?;
+    let kidnaps = json!({
+        "events": k.kidnaps,
+        "detected": k.detected_in_time,
+        "recovered": k.recovered_in_time,
+        "detect_frames": k.outcomes.iter().map(|o| o.detect_delay_frames).collect::<Vec<_>>(),
+        "recover_frames": k.outcomes.iter().map(|o| o.recover_delay_frames).collect::<Vec<_>>(),
+        "false_alarms": k.false_alarms,
+        "criteria": k.criteria,
+    });
+    // Changes are compared in the truth's frame: move the detected centroids by the alignment.
+    let to_truth = |x: f64, y: f64| {
+        let t = &a.transform;
+        let p = t.rotation * nalgebra::Vector3::new(x, y, 0.0) * t.scale + t.translation;
+        PlanarPoint { x: p.x, y: p.y }
+    };
+    let detected: Vec<PlanarPoint> = changes
+        .iter()
+        .map(|c| to_truth(c.centroid_x_m, c.centroid_y_m))
+        .collect();
+    let true_changes: Vec<PlanarPoint> = truth
+        .object_changes
+        .iter()
+        .map(|c| PlanarPoint {
+            x: c.footprint.center[0],
+            y: c.footprint.center[1],
+        })
+        .collect();
+    let c = score_changes(&detected, &true_changes, 0.3);
+    let changes = json!({
+        "truth": true_changes.len(),
+        "detected": detected.len(),
+        "true_positive": c.true_positives,
+        "false_positive": c.false_positives,
+        "rate": c.detection_rate_percent.map(|r| r / 100.0),
+        "precision": c.precision,
+    });
+    Ok((kidnaps, changes))
 }
 
 fn load_config(args: &RunArgs) -> anyhow::Result<SessionConfig> {
@@ -108,11 +220,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut frames = 0usize;
     let (mut first_stamp, mut last_stamp) = (None, 0.0);
     let started = Instant::now();
+    let mut records = Vec::new();
     for frame in data.frames()? {
-        let frame = frame?;
+        let frame = restrict(frame?, &args.sensors);
         first_stamp.get_or_insert(frame.stamp);
         last_stamp = frame.stamp;
         let result = session.process(frame)?;
+        records.push(FrameRecord {
+            stamp: result.stamp,
+            kidnap_flag: result.status == TrackingStatus::Kidnapped
+                || result
+                    .events
+                    .iter()
+                    .any(|e| matches!(e, Event::KidnapDetected { .. })),
+        });
         for t in &result.timings {
             timings.entry(t.stage.clone()).or_default().push(t.ms);
         }
@@ -136,7 +257,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let base: Vec<(f64, Pose2)> = session.trajectory();
     let base_traj = Trajectory::from_planar(base.iter().copied());
     let mount = session.config().sensors.camera_mount;
-    let has_camera = info.kind == "tum";
+    let has_camera = info.kind == "tum" || (info.kind == "sim" && args.sensors != "lidar");
     let sensor_traj = if has_camera {
         Trajectory {
             poses: base
@@ -212,21 +333,23 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .iter()
         .filter(|e| matches!(e, Event::KidnapDetected { .. }))
         .count();
-    report.insert(
-        "kidnaps".into(),
-        json!({
-            "events": 0, "detected": 0, "recovered": 0,
-            "detect_frames": [], "recover_frames": [],
-            "false_alarms": kidnap_events,
-        }),
-    );
-    report.insert(
-        "changes".into(),
-        json!({
-            "truth": 0, "detected": changes.len(), "true_positive": 0,
-            "false_positive": changes.len(), "rate": Value::Null, "precision": Value::Null,
-        }),
-    );
+    let (kidnaps, change_score) = match (data.scenario_truth()?, data.base_reference()?) {
+        (Some(truth), Some(base_truth)) => {
+            score_truth(&truth, &base_truth, &base_traj, &records, &changes)?
+        }
+        _ => (
+            json!({
+                "events": Value::Null, "detected": kidnap_events, "recovered": Value::Null,
+                "detect_frames": [], "recover_frames": [], "false_alarms": Value::Null,
+            }),
+            json!({
+                "truth": Value::Null, "detected": changes.len(), "true_positive": Value::Null,
+                "false_positive": Value::Null, "rate": Value::Null, "precision": Value::Null,
+            }),
+        ),
+    };
+    report.insert("kidnaps".into(), kidnaps);
+    report.insert("changes".into(), change_score);
     report.insert(
         "loop_closures".into(),
         json!(

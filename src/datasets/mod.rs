@@ -74,6 +74,14 @@ pub trait Dataset {
     fn reference(&self) -> Result<Option<Trajectory>, DatasetError>;
     /// The raw odometry at the frame times (planar, z = 0), if the dataset has odometry.
     fn odometry(&self) -> Result<Option<Trajectory>, DatasetError>;
+    /// What truly happened (kidnaps, object changes), for simulated data.
+    fn scenario_truth(&self) -> Result<Option<crate::sim::ScenarioTruth>, DatasetError> {
+        Ok(None)
+    }
+    /// The true base poses at the frame times, when they are known apart from the sensor's.
+    fn base_reference(&self) -> Result<Option<Trajectory>, DatasetError> {
+        Ok(None)
+    }
 }
 
 /// Opens a dataset: a CARMEN log file, or a TUM RGB-D folder. `Auto` picks the reader from

@@ -233,4 +233,12 @@ impl Dataset for SimFolder {
         }
         Ok(Some(Trajectory::from_planar(self.odometry.iter().copied())))
     }
+
+    fn scenario_truth(&self) -> Result<Option<ScenarioTruth>, DatasetError> {
+        self.truth().map(Some)
+    }
+
+    fn base_reference(&self) -> Result<Option<Trajectory>, DatasetError> {
+        SimFolder::base_reference(self).map(Some)
+    }
 }

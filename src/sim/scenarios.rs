@@ -21,7 +21,8 @@ use std::str::FromStr;
 pub enum ScenarioKind {
     /// The route once; nothing changes.
     Static,
-    /// The route with `kidnaps` teleports; odometry reports no motion across each.
+    /// The route with `kidnaps` teleports, back to a visited place where one is over 6 m away;
+    /// odometry reports no motion across each.
     Kidnap,
     /// Two passes; before the second, 21 objects are removed (3/10/4/1 per corner).
     Dynamic,
@@ -418,16 +419,29 @@ fn add_kidnaps(p: &mut Plan, route: &Route, opts: &SimOptions, rng: &mut ChaCha8
         }
         let before_t = p.route_t[f - 1];
         let before = route.pose_at(before_t);
-        let mut jump = 0.0;
-        for _ in 0..32 {
-            jump = rng.random_range(0.25..0.75) * dur;
-            if route
+        // Carried back to a place already visited (so a map can know it) when one lies over
+        // 6 m away; otherwise ahead along the route.
+        let far = |jump: f64| {
+            route
                 .pose_at(before_t + jump + 1.0 / opts.rate_hz)
                 .distance(&before)
                 > 6.0
-            {
+        };
+        let mut jump = 0.0;
+        let mut found = false;
+        for _ in 0..32 {
+            jump = -rng.random_range(0.25..0.75) * before_t;
+            if far(jump) {
+                found = true;
                 break;
             }
+        }
+        for _ in 0..32 {
+            if found {
+                break;
+            }
+            jump = rng.random_range(0.25..0.75) * dur;
+            found = far(jump);
         }
         for t in &mut p.route_t[f..] {
             *t += jump;
