@@ -360,6 +360,19 @@ impl Iterator for SimFrames<'_> {
         Some(self.render_frame(i))
     }
 
+    /// Skips `n` frames without rendering them (their odometry is still integrated, so the
+    /// frame returned is the one `next` would give after `n` calls).
+    fn nth(&mut self, n: usize) -> Option<Self::Item> {
+        for _ in 0..n {
+            if self.next >= self.run.len() {
+                return None;
+            }
+            self.advance_odometry(self.next);
+            self.next += 1;
+        }
+        self.next()
+    }
+
     fn size_hint(&self) -> (usize, Option<usize>) {
         let left = self.run.len() - self.next;
         (left, Some(left))

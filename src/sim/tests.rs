@@ -160,6 +160,23 @@ fn frame_poses_follow_the_route_and_odometry_starts_at_identity() {
 }
 
 #[test]
+fn skipping_frames_gives_the_frames_a_full_pass_gives() {
+    let run = Scenario::new(ScenarioKind::Static, &tiny(9)).unwrap();
+    let all: Vec<SimFrame> = run.frames().map(|f| f.unwrap()).collect();
+    let picked: Vec<SimFrame> = run.frames().step_by(4).map(|f| f.unwrap()).collect();
+    assert_eq!(picked.len(), 3);
+    for (p, i) in picked.iter().zip([0, 4, 8]) {
+        let f = &all[i];
+        assert_eq!(p.index, i);
+        assert_eq!(p.frame.odometry, f.frame.odometry);
+        assert_eq!(p.frame.rgb, f.frame.rgb);
+        assert_eq!(p.frame.depth, f.frame.depth);
+        assert_eq!(p.shadow_mask, f.shadow_mask);
+    }
+    assert!(run.frames().nth(9).is_none());
+}
+
+#[test]
 fn sun_shadow_pixels_get_no_sun_and_a_sunless_scene_has_no_shadow() {
     let world = room(0.0, 5.0);
     let base = Pose2::new(2.0, 0.5, -0.5);

@@ -3,7 +3,7 @@
 //! found once per column and each row only solves for its height (floor and ceiling by plane
 //! intersection); a tilted camera casts per pixel. Depth is the optical-axis distance `z`.
 
-use super::lighting::{Lighting, Shade, SurfacePoint, shade};
+use super::lighting::{Lighting, Lights, Shade, SurfacePoint, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
 use crate::geometry::{CameraIntrinsics, Pose3};
 
@@ -121,6 +121,7 @@ pub fn render(
         shadow: vec![0; w * h],
         highlight: vec![0; w * h],
     };
+    let lights = Lights::from(lighting);
     let r = pose.rotation.to_rotation_matrix();
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
@@ -157,7 +158,7 @@ pub fn render(
             let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let view_dir = [-d[0] / dn, -d[1] / dn, -d[2] / dn];
             let (shade_out, depth_ok, normal) =
-                shade_surface(scene, lighting, surf, p, view_dir, scratch);
+                shade_surface(scene, &lights, surf, p, view_dir, scratch);
             let idx = v * w + u;
             let cos = normal[0] * view_dir[0] + normal[1] * view_dir[1] + normal[2] * view_dir[2];
             if depth_ok {
@@ -177,7 +178,7 @@ pub fn render(
 /// Colour, whether the depth sensor sees the surface, and the surface normal.
 fn shade_surface(
     scene: &Scene,
-    lighting: &Lighting,
+    lighting: &Lights,
     surf: Surf,
     p: [f64; 3],
     view: [f64; 3],

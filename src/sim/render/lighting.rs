@@ -73,6 +73,23 @@ pub struct Lighting {
     pub lamps_on: bool,
 }
 
+/// The lights of a frame prepared for shading: the sun's direction is computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lights {
+    /// Unit vector towards the sun, if it is up.
+    pub sun_dir: Option<[f64; 3]>,
+    pub lamps_on: bool,
+}
+
+impl From<&Lighting> for Lights {
+    fn from(l: &Lighting) -> Self {
+        Self {
+            sun_dir: l.sun.map(|s| s.direction()),
+            lamps_on: l.lamps_on,
+        }
+    }
+}
+
 /// The shaded colour of one surface point and its mask bits.
 #[derive(Debug, Clone, Copy)]
 pub struct Shade {
@@ -142,6 +159,45 @@ pub fn lamp_path(scene: &Scene, p: [f64; 3], l: [f64; 3], scratch: &mut Scratch)
     } else {
         Path::Lit
     }
+}
+
+/// [`lamp_path`] for lamp `li` of the scene, testing only the lamp's candidate occluders
+/// near `p` (same answer: walls decide reach, any blocking object occludes, in any order).
+pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Scratch) -> Path {
+    let l = scene.lamps[li].pos;
+    let dxy = [l[0] - p[0], l[1] - p[1]];
+    let rh = dxy[0].hypot(dxy[1]);
+    let candidates = match scene.lamp_index.candidates(li, p[0], p[1]) {
+        Some(c) if rh >= 1e-6 => c,
+        _ => return lamp_path(scene, p, l, scratch),
+    };
+    let u = [dxy[0] / rh, dxy[1] / rh];
+    let k = (l[2] - p[2]) / rh;
+    let o = [p[0], p[1]];
+    for &prim in candidates {
+        let Some(h) = scene.intersect_span(prim, o, u) else {
+            continue;
+        };
+        if h.r_out < 0.0 || h.r_in > rh {
+            continue;
+        }
+        match prim {
+            Prim::Wall(i) => {
+                if h.r_in < rh {
+                    let z = p[2] + k * h.r_in;
+                    if scene.walls[i as usize].surface_at(h.s, z) != WallSurface::Gap {
+                        return Path::NotReached;
+                    }
+                }
+            }
+            Prim::Part(i) => {
+                if blocks_part(scene, i, p[2], k, h.r_in, h.r_out, rh) {
+                    return Path::Occluded;
+                }
+            }
+        }
+    }
+    Path::Lit
 }
 
 /// Traces from `p` towards the sun: the first exterior-wall crossing below the ceiling decides
@@ -227,7 +283,7 @@ pub struct SurfacePoint {
 /// Shades a surface point with the material `mat` whose albedo there is `albedo`.
 pub fn shade(
     scene: &Scene,
-    lighting: &Lighting,
+    lighting: &Lights,
     sp: &SurfacePoint,
     mat: &MaterialR,
     albedo: [f32; 3],
@@ -271,7 +327,7 @@ pub fn shade(
             let fade = (1.0 - x * x * x * x).powi(2);
             let strength = lamp.intensity * down * fade / (1.0 + dist2);
             let e = strength * nl;
-            match lamp_path(scene, origin, lamp.pos, scratch) {
+            match lamp_path_indexed(scene, li as usize, origin, scratch) {
                 Path::Lit => {
                     received += e;
                     let x2 = x * x;
@@ -285,8 +341,7 @@ pub fn shade(
             }
         }
     }
-    if let Some(sun) = lighting.sun {
-        let s = sun.direction();
+    if let Some(s) = lighting.sun_dir {
         let ns = dot(n, s);
         if ns > 0.0 {
             let e = SUN_INTENSITY * ns;

@@ -1,6 +1,7 @@
 //! The world compiled for ray casting: walls and object parts as 2-D primitives with a height
 //! range, indexed by a uniform grid, and 2-D ray traversal over it (Amanatides & Woo 1987).
 
+use super::lamp_index::LampIndex;
 use super::texture::MaterialR;
 use crate::sim::SimError;
 use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
@@ -184,6 +185,8 @@ pub struct Scene {
     pub zones: Vec<ZoneR>,
     pub lamps: Vec<LampR>,
     pub grid: Grid,
+    /// Candidate occluders of each lamp's shadow rays.
+    pub lamp_index: LampIndex,
     pub default_floor: u32,
     pub default_ceiling: u32,
 }
@@ -311,7 +314,9 @@ impl Scene {
             .collect();
         let default_floor = zones.first().map_or(0, |z| z.floor);
         let default_ceiling = zones.first().map_or(0, |z| z.ceiling);
-        let grid = build_grid(&walls, &parts, &lamps);
+        let boxes = prim_boxes(&walls, &parts);
+        let grid = build_grid(&boxes, &lamps);
+        let lamp_index = LampIndex::build(&lamps, &boxes);
         Ok(Self {
             ceiling: world.ceiling_height_m,
             ambient: world.ambient,
@@ -321,6 +326,7 @@ impl Scene {
             zones,
             lamps,
             grid,
+            lamp_index,
             default_floor,
             default_ceiling,
         })
@@ -451,6 +457,16 @@ impl Scene {
 
     /// The 2-D crossing of a ray with one primitive.
     pub fn intersect(&self, p: Prim, o: [f64; 2], u: [f64; 2]) -> Option<Hit2> {
+        self.crossing(p, o, u, true)
+    }
+
+    /// [`Scene::intersect`] without the surface coordinate of round parts (`s` = 0), for
+    /// shadow rays that only need where the ray enters and leaves.
+    pub fn intersect_span(&self, p: Prim, o: [f64; 2], u: [f64; 2]) -> Option<Hit2> {
+        self.crossing(p, o, u, false)
+    }
+
+    fn crossing(&self, p: Prim, o: [f64; 2], u: [f64; 2], surface: bool) -> Option<Hit2> {
         match p {
             Prim::Wall(i) => {
                 let w = &self.walls[i as usize];
@@ -476,7 +492,7 @@ impl Scene {
                     left,
                 })
             }
-            Prim::Part(i) => intersect_shape(&self.parts[i as usize].shape, o, u).map(
+            Prim::Part(i) => intersect_shape(&self.parts[i as usize].shape, o, u, surface).map(
                 |(r_in, r_out, normal, s)| Hit2 {
                     prim: p,
                     r_in,
@@ -503,7 +519,12 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Entry/exit distances, entry normal and face coordinate of a ray through a shape.
-fn intersect_shape(shape: &Shape, o: [f64; 2], u: [f64; 2]) -> Option<(f64, f64, [f64; 2], f64)> {
+fn intersect_shape(
+    shape: &Shape,
+    o: [f64; 2],
+    u: [f64; 2],
+    surface: bool,
+) -> Option<(f64, f64, [f64; 2], f64)> {
     match *shape {
         Shape::Rect { c, ex, hx, hy } => {
             let ey = [-ex[1], ex[0]];
@@ -553,7 +574,8 @@ fn intersect_shape(shape: &Shape, o: [f64; 2], u: [f64; 2]) -> Option<(f64, f64,
             let (r_in, r_out) = (-b - sq, -b + sq);
             let px = d[0] + r_in * u[0];
             let py = d[1] + r_in * u[1];
-            Some((r_in, r_out, [px / r, py / r], py.atan2(px) * r))
+            let s = if surface { py.atan2(px) * r } else { 0.0 };
+            Some((r_in, r_out, [px / r, py / r], s))
         }
     }
 }
@@ -623,7 +645,8 @@ fn bbox_of(shape: &Shape) -> [f64; 4] {
     }
 }
 
-fn build_grid(walls: &[WallR], parts: &[PartR], lamps: &[LampR]) -> Grid {
+/// The bounding box `[x0, y0, x1, y1]` of every primitive, walls first.
+fn prim_boxes(walls: &[WallR], parts: &[PartR]) -> Vec<(Prim, [f64; 4])> {
     let mut boxes: Vec<(Prim, [f64; 4])> = Vec::new();
     for (i, w) in walls.iter().enumerate() {
         let b = [w.a[0] + w.e[0] * w.len, w.a[1] + w.e[1] * w.len];
@@ -640,9 +663,13 @@ fn build_grid(walls: &[WallR], parts: &[PartR], lamps: &[LampR]) -> Grid {
     for (i, p) in parts.iter().enumerate() {
         boxes.push((Prim::Part(i as u32), bbox_of(&p.shape)));
     }
+    boxes
+}
+
+fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
-    for (_, b) in &boxes {
+    for (_, b) in boxes {
         lo = [lo[0].min(b[0]), lo[1].min(b[1])];
         hi = [hi[0].max(b[2]), hi[1].max(b[3])];
     }
@@ -660,7 +687,7 @@ fn build_grid(walls: &[WallR], parts: &[PartR], lamps: &[LampR]) -> Grid {
         let i1 = ((((b + eps - o) / CELL_M).floor()) as usize).min(n - 1);
         i0..=i1
     };
-    for (p, b) in &boxes {
+    for (p, b) in boxes {
         for iy in range(b[1], b[3], origin[1], ny) {
             for ix in range(b[0], b[2], origin[0], nx) {
                 prims[iy * nx + ix].push(*p);
