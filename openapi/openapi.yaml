@@ -610,6 +610,125 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/sessions/{id}/plan:
+    get:
+      tags:
+      - nav
+      summary: The current plan, as repaired after the latest frames.
+      operationId: get_plan
+      parameters:
+      - name: id
+        in: path
+        description: Session id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The current plan
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanDto'
+        '404':
+          description: Unknown session (`session-not-found`), or no plan set (`no-plan`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Session not live
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: The goal is set but no plan is possible now (`no-path`, `start-blocked`, `goal-blocked`, `outside-map`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - nav
+      summary: |-
+        Plans a path from the robot's current pose to `goal` on the session's live map (D* Lite,
+        §13 costs, cells within `robot_radius` of an obstacle blocked). The plan is kept: after
+        every batch of frames it is repaired incrementally, and each change is sent on the stream
+        as `{"type":"plan","version":n,"plan":{...}}` (or `"problem"` when no path remains).
+        A refused request leaves the previous plan as it was.
+      operationId: post_plan
+      parameters:
+      - name: id
+        in: path
+        description: Session id
+        required: true
+        schema:
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PlanRequest'
+        required: true
+      responses:
+        '200':
+          description: The plan
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanDto'
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Unknown session (`session-not-found`), or no map yet (`not-available`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Session not live
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: 'Invalid field (`invalid-field`: NaN goal, radius out of range), or no plan possible: `no-path`, `start-blocked`, `goal-blocked`, `outside-map`'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - nav
+      summary: Forgets the plan; no more plan updates are computed or sent.
+      operationId: delete_plan
+      parameters:
+      - name: id
+        in: path
+        description: Session id
+        required: true
+        schema:
+          type: string
+      responses:
+        '204':
+          description: Plan forgotten
+        '404':
+          description: Unknown session (`session-not-found`), or no plan set (`no-plan`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Session not live
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/sessions/{id}/pose:
     get:
       tags:
@@ -641,7 +760,8 @@ paths:
       tags:
       - reads
       summary: |-
-        Upgrades to a WebSocket carrying the session's poses and events as they happen. A client
+        Upgrades to a WebSocket carrying the session's poses, events and plan changes
+        (`{"type":"plan","version":n,"plan":{...}}` or `"problem"`) as they happen. A client
         that falls behind by more than 256 messages gets a `{"type":"lagged","missed":n}` message.
       operationId: stream
       parameters:
@@ -1038,6 +1158,80 @@ components:
         y:
           type: number
           format: double
+    PlanDto:
+      type: object
+      description: A plan as the API shows it.
+      required:
+      - version
+      - goal
+      - robot_radius_m
+      - frame_count
+      - poses
+      - length_m
+      - cost
+      - cells_expanded
+      properties:
+        cells_expanded:
+          type: integer
+          format: int64
+          description: Cells the last search expanded (0 when nothing had changed).
+          minimum: 0
+        cost:
+          type: number
+          format: double
+          description: §13 cost of the path (metres, weighted by unknown cells).
+        frame_count:
+          type: integer
+          format: int64
+          description: Frames the session had processed when the plan was last brought up to date.
+          minimum: 0
+        goal:
+          $ref: '#/components/schemas/PointDto'
+        length_m:
+          type: number
+          format: double
+          description: Geometric length of the path, in metres.
+        poses:
+          type: array
+          items:
+            $ref: '#/components/schemas/PoseDto'
+          description: From the robot's cell to the goal's cell, at cell centres, each facing the next.
+        robot_radius_m:
+          type: number
+          format: double
+        version:
+          type: integer
+          format: int64
+          description: Goes up by one each time the plan changes (new path, or it became impossible).
+          minimum: 0
+    PlanRequest:
+      type: object
+      description: Body of `POST /v1/sessions/{id}/plan`.
+      required:
+      - goal
+      properties:
+        goal:
+          $ref: '#/components/schemas/PointDto'
+          description: Where to go, in the map frame.
+        robot_radius:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Cells closer than this to an obstacle are blocked; metres, default 0.2, at most 2.
+    PointDto:
+      type: object
+      description: A point in the map frame, in metres.
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
     PoseDto:
       type: object
       description: 'A planar pose in the map frame: metres, radians counter-clockwise.'
@@ -1211,3 +1405,5 @@ tags:
   description: Reference maps for cross-session relocalisation
 - name: ops
   description: Health and metrics
+- name: nav
+  description: Path planning on the live map

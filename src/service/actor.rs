@@ -4,6 +4,7 @@
 
 use super::error::ApiError;
 use super::maps::keyframe_record;
+use super::planning::{self, PlanSlot};
 use super::wire::{CameraPoseDto, FrameAck, PoseDto, TimingDto};
 use crate::sensors::{Frame, SensorConfig};
 use crate::slam::{FrameResult, Session, SlamError};
@@ -33,6 +34,8 @@ pub struct SessionHandle {
     tx: mpsc::Sender<Command>,
     stream: broadcast::Sender<Arc<str>>,
     retry_after_s: u32,
+    /// The session's path plan, if one is set.
+    pub plan: Arc<PlanSlot>,
 }
 
 impl SessionHandle {
@@ -48,7 +51,9 @@ impl SessionHandle {
         let (tx, rx) = mpsc::channel(queue_capacity);
         let (stream, _) = broadcast::channel(256);
         let sensors = session.config().sensors;
+        let plan = Arc::new(PlanSlot::default());
         let actor = Actor {
+            plan: plan.clone(),
             id,
             store,
             rx,
@@ -64,6 +69,7 @@ impl SessionHandle {
             tx,
             stream,
             retry_after_s,
+            plan,
         })
     }
 
@@ -133,6 +139,7 @@ struct Actor {
     next_seq: u64,
     /// How many of the engine's keyframes are already in the store.
     keyframes_stored: usize,
+    plan: Arc<PlanSlot>,
 }
 
 struct Job {
@@ -280,7 +287,7 @@ impl Actor {
             }
             let _ = reply.send(answer);
         }
-        Some(session)
+        planning::after_batch(&self.plan, session, &self.stream).await
     }
 
     fn broadcast(&self, ack: &FrameAck) {

@@ -51,6 +51,14 @@ pub enum ApiError {
     NotAvailable(String),
     /// 503: the store or the engine failed; details are logged, not sent.
     Internal(String),
+    /// 422: no plan can be made (`no-path`, `start-blocked`, `goal-blocked`, `outside-map`).
+    Nav {
+        slug: &'static str,
+        detail: String,
+        field: Option<String>,
+    },
+    /// 404: the session has no plan (none was set with `POST .../plan`).
+    NoPlan(String),
 }
 
 impl ApiError {
@@ -82,6 +90,8 @@ impl ApiError {
             Self::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             Self::Busy { .. } => StatusCode::TOO_MANY_REQUESTS,
             Self::Internal(_) => StatusCode::SERVICE_UNAVAILABLE,
+            Self::Nav { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            Self::NoPlan(_) => StatusCode::NOT_FOUND,
         }
     }
 
@@ -99,6 +109,8 @@ impl ApiError {
             Self::Busy { .. } => "busy",
             Self::NotAvailable(_) => "not-available",
             Self::Internal(_) => "internal",
+            Self::Nav { slug, .. } => slug,
+            Self::NoPlan(_) => "no-plan",
         }
     }
 
@@ -144,6 +156,8 @@ impl ApiError {
                 "the server could not complete the request; it has been logged".into(),
                 None,
             ),
+            Self::Nav { detail, field, .. } => ("No plan possible", detail.clone(), field.clone()),
+            Self::NoPlan(detail) => ("No plan", detail.clone(), None),
         };
         Problem {
             type_uri: format!("{PROBLEM_BASE}{}", self.slug()),

@@ -125,7 +125,7 @@ fn required(obj: &Value, parent: &str, key: &str) -> Result<f64, ApiError> {
 }
 
 /// A JSON number, or one of the strings `NaN`, `Infinity`, `-Infinity`; `None` if absent.
-fn number(v: Option<&Value>, field: &str) -> Result<Option<f64>, ApiError> {
+pub(crate) fn number(v: Option<&Value>, field: &str) -> Result<Option<f64>, ApiError> {
     match v {
         None | Some(Value::Null) => Ok(None),
         Some(Value::Number(n)) => n
@@ -149,7 +149,7 @@ fn number(v: Option<&Value>, field: &str) -> Result<Option<f64>, ApiError> {
 }
 
 /// Wraps bare `NaN`, `Infinity` and `-Infinity` tokens outside strings in quotes.
-fn quote_non_finite(text: &str) -> Cow<'_, str> {
+pub(crate) fn quote_non_finite(text: &str) -> Cow<'_, str> {
     if !text.contains("NaN") && !text.contains("Infinity") {
         return Cow::Borrowed(text);
     }

@@ -9,6 +9,7 @@ mod error;
 mod maps;
 mod meta;
 mod metrics;
+mod planning;
 mod routes;
 mod session_config;
 mod state;
@@ -16,6 +17,7 @@ mod wire;
 
 pub use error::{ApiError, PROBLEM_BASE, Problem};
 pub use meta::{FrameMeta, OdometryMeta, ScanMeta};
+pub use planning::{PlanDto, PlanMessage, PlanRequest, PointDto};
 pub use wire::{
     CameraPoseDto, Closed, CreateSession, EventEntry, FrameAck, Health, MapInfo, PoseDto,
     PoseEntry, SessionInfo, TimingDto,
@@ -62,6 +64,7 @@ pub enum StartError {
         (name = "reads", description = "Poses, trajectories, events, live stream"),
         (name = "maps", description = "Reference maps for cross-session relocalisation"),
         (name = "ops", description = "Health and metrics"),
+        (name = "nav", description = "Path planning on the live map"),
     )
 )]
 struct ApiDoc;
@@ -75,6 +78,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .merge(routes::stream::router())
         .merge(routes::maps::router())
         .merge(routes::health::router())
+        .merge(routes::plan::router())
 }
 
 /// The OpenAPI document the server serves at `/openapi.json`.

@@ -7,3 +7,4 @@ mod equivalence;
 mod flow;
 mod helpers;
 mod openapi;
+mod plan;

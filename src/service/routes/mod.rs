@@ -4,6 +4,7 @@ pub mod frames;
 pub mod health;
 pub mod live;
 pub mod maps;
+pub mod plan;
 pub mod reads;
 pub mod sessions;
 pub mod stream;

@@ -1,5 +1,6 @@
 //! The live stream of a session over WebSocket: one JSON text message per pose
-//! (`{"type":"pose",...}`) and per event (`{"type":"event",...}`).
+//! (`{"type":"pose",...}`) and per event (`{"type":"event",...}`), and one per change of the
+//! session's path plan (`{"type":"plan",...}`, see `POST .../plan`).
 
 use crate::service::error::{ApiError, Problem};
 use crate::service::state::AppState;
@@ -15,7 +16,8 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new().routes(routes!(stream))
 }
 
-/// Upgrades to a WebSocket carrying the session's poses and events as they happen. A client
+/// Upgrades to a WebSocket carrying the session's poses, events and plan changes
+/// (`{"type":"plan","version":n,"plan":{...}}` or `"problem"`) as they happen. A client
 /// that falls behind by more than 256 messages gets a `{"type":"lagged","missed":n}` message.
 #[utoipa::path(
     get, path = "/v1/sessions/{id}/stream", tag = "reads",
