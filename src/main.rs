@@ -35,6 +35,9 @@ enum Command {
     Sim(cli::sim::SimArgs),
     /// Run the HTTP API (loopback by default; there is no authentication).
     Serve(cli::serve::ServeArgs),
+    /// The demo: the server in-process, the simulated robot over HTTP on two days (mapping, then
+    /// relocalising against the saved map through a kidnap), a summary and an output folder.
+    Demo(cli::demo::DemoArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -48,5 +51,6 @@ fn main() -> anyhow::Result<()> {
         Command::Run(args) => cli::run::run(args),
         Command::Sim(args) => cli::sim::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Demo(args) => cli::demo::run(args),
     }
 }

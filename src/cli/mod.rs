@@ -1,6 +1,7 @@
 //! One file per subcommand: argument parsing and printing; the work happens in the library.
 
 pub mod dataset;
+pub mod demo;
 pub mod eval;
 pub mod filter;
 pub mod plan;

@@ -5,6 +5,7 @@
 mod actor;
 mod body;
 pub mod client;
+pub mod demo;
 mod error;
 mod maps;
 mod meta;

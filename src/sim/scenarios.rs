@@ -130,6 +130,8 @@ pub struct SimOptions {
     pub lamps_on: bool,
     /// Number of kidnaps of the `kidnap` scenario.
     pub kidnaps: usize,
+    /// Number of kidnaps in the second run of the `sessions` scenario (default 0).
+    pub session_kidnaps: usize,
     pub odometry: OdometryModel,
     pub lidar: LidarConfig,
     /// Lidar range noise σ, metres.
@@ -153,6 +155,7 @@ impl Default for SimOptions {
             sun: SunSetting::Default,
             lamps_on: true,
             kidnaps: 3,
+            session_kidnaps: 0,
             odometry: OdometryModel::default(),
             lidar: LidarConfig::default(),
             lidar_sigma_m: 0.01,
@@ -194,7 +197,7 @@ impl SimOptions {
         {
             return bad("sun time of day must be finite");
         }
-        if self.kidnaps > 50 {
+        if self.kidnaps > 50 || self.session_kidnaps > 50 {
             return bad("at most 50 kidnaps");
         }
         Ok(())
@@ -346,7 +349,7 @@ pub fn plan(world: &World, kind: ScenarioKind, opts: &SimOptions) -> Result<Vec<
         ScenarioKind::Kidnap => {
             let n = frame_count(opts, dur);
             let mut p = base(1, n, sun_of(opts.sun, 10.0), 0.0);
-            add_kidnaps(&mut p, &route, opts, &mut rng);
+            add_kidnaps(&mut p, &route, opts, opts.kidnaps, &mut rng);
             Ok(vec![p])
         }
         ScenarioKind::Dynamic => {
@@ -395,14 +398,15 @@ pub fn plan(world: &World, kind: ScenarioKind, opts: &SimOptions) -> Result<Vec<
                 }
             }
             second.phases = vec![(0, day2)];
+            add_kidnaps(&mut second, &route, opts, opts.session_kidnaps, &mut rng);
             Ok(vec![first, second])
         }
     }
 }
 
-fn add_kidnaps(p: &mut Plan, route: &Route, opts: &SimOptions, rng: &mut ChaCha8Rng) {
+/// Adds `k` kidnaps, one in the middle part of each k-th of the run.
+fn add_kidnaps(p: &mut Plan, route: &Route, opts: &SimOptions, k: usize, rng: &mut ChaCha8Rng) {
     let n = p.route_t.len();
-    let k = opts.kidnaps;
     if k == 0 || n < 3 {
         return;
     }

@@ -414,6 +414,30 @@ fn sessions_differ_in_sun_objects_and_start() {
 }
 
 #[test]
+fn session_kidnaps_happen_in_the_second_run_only_and_leave_the_rest_as_it_was() {
+    let plain = Scenario::sessions(&tiny(40)).unwrap();
+    let opts = SimOptions {
+        session_kidnaps: 1,
+        ..tiny(40)
+    };
+    let (one, two) = Scenario::sessions(&opts).unwrap();
+    assert!(one.truth().kidnaps.is_empty());
+    assert_eq!(one.truth(), plain.0.truth());
+    let k = &two.truth().kidnaps;
+    assert_eq!(k.len(), 1);
+    assert!(k[0].before.distance(&k[0].after) > 6.0);
+    assert!(
+        k[0].frame_index >= 12 && k[0].frame_index < 28,
+        "{}",
+        k[0].frame_index
+    );
+    // Same start, same object moves: only the kidnap differs.
+    assert_eq!(two.truth().start_pose, plain.1.truth().start_pose);
+    assert_eq!(two.truth().object_changes, plain.1.truth().object_changes);
+    assert!(two.base_truth(k[0].frame_index).distance(&k[0].after) < 1e-9);
+}
+
+#[test]
 fn illumination_defaults_to_ten_percent_and_brightens_the_image() {
     let opts = SimOptions {
         rgb_noise: 0.0,
