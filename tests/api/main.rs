@@ -8,3 +8,4 @@ mod equivalence;
 mod flow;
 mod helpers;
 mod openapi;
+mod plan;
