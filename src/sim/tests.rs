@@ -160,6 +160,23 @@ fn frame_poses_follow_the_route_and_odometry_starts_at_identity() {
 }
 
 #[test]
+fn skipping_frames_gives_the_frames_a_full_pass_gives() {
+    let run = Scenario::new(ScenarioKind::Static, &tiny(9)).unwrap();
+    let all: Vec<SimFrame> = run.frames().map(|f| f.unwrap()).collect();
+    let picked: Vec<SimFrame> = run.frames().step_by(4).map(|f| f.unwrap()).collect();
+    assert_eq!(picked.len(), 3);
+    for (p, i) in picked.iter().zip([0, 4, 8]) {
+        let f = &all[i];
+        assert_eq!(p.index, i);
+        assert_eq!(p.frame.odometry, f.frame.odometry);
+        assert_eq!(p.frame.rgb, f.frame.rgb);
+        assert_eq!(p.frame.depth, f.frame.depth);
+        assert_eq!(p.shadow_mask, f.shadow_mask);
+    }
+    assert!(run.frames().nth(9).is_none());
+}
+
+#[test]
 fn sun_shadow_pixels_get_no_sun_and_a_sunless_scene_has_no_shadow() {
     let world = room(0.0, 5.0);
     let base = Pose2::new(2.0, 0.5, -0.5);
@@ -411,6 +428,30 @@ fn sessions_differ_in_sun_objects_and_start() {
     assert_eq!(f.frame.odometry.unwrap().pose, Pose2::identity());
     assert!(f.base_truth.distance(&b.start_pose) < 1e-9);
     assert!(wrap_angle(f.base_truth.theta - b.start_pose.theta).abs() < 1e-9);
+}
+
+#[test]
+fn session_kidnaps_happen_in_the_second_run_only_and_leave_the_rest_as_it_was() {
+    let plain = Scenario::sessions(&tiny(40)).unwrap();
+    let opts = SimOptions {
+        session_kidnaps: 1,
+        ..tiny(40)
+    };
+    let (one, two) = Scenario::sessions(&opts).unwrap();
+    assert!(one.truth().kidnaps.is_empty());
+    assert_eq!(one.truth(), plain.0.truth());
+    let k = &two.truth().kidnaps;
+    assert_eq!(k.len(), 1);
+    assert!(k[0].before.distance(&k[0].after) > 6.0);
+    assert!(
+        k[0].frame_index >= 12 && k[0].frame_index < 28,
+        "{}",
+        k[0].frame_index
+    );
+    // Same start, same object moves: only the kidnap differs.
+    assert_eq!(two.truth().start_pose, plain.1.truth().start_pose);
+    assert_eq!(two.truth().object_changes, plain.1.truth().object_changes);
+    assert!(two.base_truth(k[0].frame_index).distance(&k[0].after) < 1e-9);
 }
 
 #[test]

@@ -3,7 +3,9 @@
 
 mod bad_input;
 mod crash;
+mod demo;
 mod equivalence;
 mod flow;
 mod helpers;
 mod openapi;
+mod plan;
