@@ -1,15 +1,16 @@
 //! Load benchmark (a measurement, not a test): N concurrent sessions each post 320×240 RGB-D
-//! frames at a fixed rate for a bounded time against a server on loopback; prints p50/p99
-//! frame latency, the frames per second sustained, and refusals.
+//! frames of the simulator (static scenario, lidar scan included) at a fixed rate for a bounded
+//! time against a server on loopback; prints p50/p99 frame latency, the frames per second
+//! sustained, refusals, and the machine's load average before and after.
 //!
 //! cargo run --release --example load -- [--sessions 8] [--hz 10] [--seconds 20] [--url URL]
-//! Without --url it starts the server in-process on a free port with a fresh database.
+//! Without --url it starts the server in-process on a free port with a fresh database. The frames
+//! are rendered before the clock starts; every session posts the same run (its own engine seed).
 
 use dikslam::config::Config;
-use dikslam::geometry::CameraIntrinsics;
-use dikslam::sensors::{DepthImage, Frame, Odometry, RgbImage, SensorConfig};
 use dikslam::service::Application;
 use dikslam::service::client::{Client, ClientError, EncodedFrame};
+use dikslam::sim::{Scenario, ScenarioKind, SimOptions};
 use serde_json::json;
 use std::time::{Duration, Instant};
 
@@ -41,32 +42,10 @@ fn args() -> Args {
     a
 }
 
-/// A 320×240 RGB-D frame of a room-like scene at stamp `t`, moving 0.3 m/s forward.
-fn frame(t: f64, sensors: &SensorConfig) -> EncodedFrame {
-    let (w, h) = (sensors.camera.width, sensors.camera.height);
-    let rgb = RgbImage::from_fn(w, h, |x, y| {
-        image::Rgb([
-            (x % 256) as u8,
-            (y % 256) as u8,
-            ((x / 8 + y / 8) % 2 * 200) as u8,
-        ])
-    });
-    let raw: Vec<u16> = (0..w * h)
-        .map(|i| {
-            let u = f64::from(i % w) / f64::from(w);
-            // A wall 3 m ahead with a pillar nearer in the middle third.
-            let z = if (0.33..0.66).contains(&u) {
-                1.8
-            } else {
-                3.0 - 0.5 * u
-            };
-            (z * f64::from(sensors.depth_scale)) as u16
-        })
-        .collect();
-    let depth = DepthImage::new(w, h, raw, sensors.depth_scale).expect("depth size");
-    let odo = Odometry::new(0.3 * t, 0.0, 0.0).expect("finite odometry");
-    let f = Frame::new(t, Some(odo), Some(rgb), Some(depth), None, sensors).expect("frame");
-    EncodedFrame::from_frame(&f).expect("encodable")
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
 }
 
 #[tokio::main]
@@ -88,23 +67,36 @@ async fn main() -> anyhow::Result<()> {
             format!("http://{addr}")
         }
     };
-    let sensors = SensorConfig {
-        camera: CameraIntrinsics::kinect_320x240(),
-        ..SensorConfig::default()
-    };
+    let frames_per_session = ((a.seconds * a.hz).round() as usize).max(1);
+    let run = Scenario::new(
+        ScenarioKind::Static,
+        &SimOptions {
+            frames: Some(frames_per_session),
+            rate_hz: a.hz,
+            ..SimOptions::default()
+        },
+    )?;
+    let sensors = run.sensor_config();
     let period = Duration::from_secs_f64(1.0 / a.hz);
-    let frames_per_session = (a.seconds * a.hz).round() as usize;
-    let encoded: Vec<EncodedFrame> = (0..frames_per_session)
-        .map(|i| frame(i as f64 / a.hz, &sensors))
-        .collect();
+    let rendering = Instant::now();
+    let encoded: Vec<EncodedFrame> = run
+        .frames()
+        .map(|f| Ok(EncodedFrame::from_frame(&f?.frame)?))
+        .collect::<anyhow::Result<_>>()?;
+    eprintln!(
+        "rendered {} frames in {:.1} s",
+        encoded.len(),
+        rendering.elapsed().as_secs_f64()
+    );
     let frame_bytes = encoded[0].rgb_png.as_ref().map_or(0, Vec::len)
         + encoded[0].depth_png.as_ref().map_or(0, Vec::len);
     println!(
-        "{} sessions × {} Hz × {} s of 320×240 RGB-D ({} kB per frame) against {base}",
+        "{} sessions × {} Hz × {} s of 320×240 RGB-D + lidar ({} kB per frame) against {base}; load average before: {}",
         a.sessions,
         a.hz,
         a.seconds,
-        frame_bytes / 1024
+        frame_bytes / 1024,
+        loadavg()
     );
     let client = Client::new(base);
     let encoded = std::sync::Arc::new(encoded);
@@ -144,11 +136,11 @@ async fn main() -> anyhow::Result<()> {
         failed += f;
     }
     let elapsed = started.elapsed().as_secs_f64();
-    all.sort_by(f64::total_cmp);
-    let pct = |p: f64| all[((all.len() as f64 - 1.0) * p).round() as usize];
     if all.is_empty() {
         anyhow::bail!("no frame was accepted");
     }
+    all.sort_by(f64::total_cmp);
+    let pct = |p: f64| all[((all.len() as f64 - 1.0) * p).round() as usize];
     println!(
         "accepted {} frames in {elapsed:.1} s = {:.1} fps sustained; refused (429) {refused}, failed {failed}",
         all.len(),
@@ -161,5 +153,6 @@ async fn main() -> anyhow::Result<()> {
         pct(0.99),
         all[all.len() - 1]
     );
+    println!("load average after: {}", loadavg());
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 use super::DemoError;
 use crate::geometry::Pose2;
+use crate::service::TimingDto;
 use crate::service::client::{Client, EncodedFrame};
 use crate::sim::SimRun;
 use serde_json::Value;
@@ -27,6 +28,8 @@ pub struct FrameRecord {
     pub latency_ms: f64,
     /// The engine's own time for the frame (its `total` stage), milliseconds.
     pub engine_ms: f64,
+    /// The engine's time per stage, milliseconds.
+    pub stages: Vec<TimingDto>,
 }
 
 impl FrameRecord {
@@ -62,8 +65,10 @@ pub async fn drive(
     let owned = run.clone();
     let renderer = tokio::task::spawn_blocking(move || {
         let mut busy_s = 0.0;
-        for f in owned.frames() {
+        let mut frames = owned.frames();
+        loop {
             let t0 = Instant::now();
+            let Some(f) = frames.next() else { break };
             let item = f.map_err(DemoError::from).and_then(|f| {
                 let enc = EncodedFrame::from_frame(&f.frame)?;
                 Ok((f.index, f.base_truth, enc))
@@ -96,6 +101,7 @@ pub async fn drive(
                 .iter()
                 .find(|t| t.stage == "total")
                 .map_or(0.0, |t| t.ms),
+            stages: ack.timings,
         });
         progress(frames.len(), total);
     }

@@ -78,7 +78,7 @@ impl Default for DemoOptions {
             output: PathBuf::from("demo-out"),
             frames: None,
             seed: 1,
-            rate_hz: 2.0,
+            rate_hz: 1.0,
             resolution: Resolution::QVGA,
             kidnaps: 1,
         }

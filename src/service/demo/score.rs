@@ -110,6 +110,8 @@ pub struct SessionScore {
     pub render_s: f64,
     pub latency_ms: Percentiles,
     pub engine_ms: Percentiles,
+    /// Mean milliseconds per engine stage.
+    pub stage_mean_ms: BTreeMap<String, f64>,
     /// ATE RMSE over all frames after an SE(3) alignment (`None` with fewer than 3 frames).
     pub ate_aligned_rmse_m: Option<f64>,
     pub map_frame_error: Option<MapFrameError>,
@@ -258,7 +260,11 @@ pub fn score(run: &DrivenRun, setup: &ScoreSetup<'_>) -> Result<SessionScore, De
 
     let mut status_counts = BTreeMap::new();
     let mut event_counts = BTreeMap::new();
+    let mut stage_mean_ms = BTreeMap::new();
     for f in frames {
+        for t in &f.stages {
+            *stage_mean_ms.entry(t.stage.clone()).or_insert(0.0) += t.ms / frames.len() as f64;
+        }
         *status_counts.entry(f.status.clone()).or_insert(0) += 1;
         for e in &f.events {
             let kind = e["kind"].as_str().unwrap_or("unknown").to_owned();
@@ -272,6 +278,7 @@ pub fn score(run: &DrivenRun, setup: &ScoreSetup<'_>) -> Result<SessionScore, De
         render_s: run.render_s,
         latency_ms: Percentiles::of(frames.iter().map(|f| f.latency_ms)),
         engine_ms: Percentiles::of(frames.iter().map(|f| f.engine_ms)),
+        stage_mean_ms,
         ate_aligned_rmse_m,
         map_frame_error,
         relocalisation,
@@ -316,6 +323,7 @@ mod tests {
             events,
             latency_ms: index as f64,
             engine_ms: 0.0,
+            stages: Vec::new(),
         }
     }
 
