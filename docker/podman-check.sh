@@ -31,4 +31,7 @@ ack=$(curl -fsS -F 'meta={"stamp": 1.0, "odometry": {"x": 0, "y": 0, "theta": 0}
 echo "$ack" | python3 -c 'import json,sys; a=json.load(sys.stdin); assert a["seq"] == 0 and "pose" in a, a; print("frame acknowledged: seq", a["seq"], "status", a["status"], "pose", a["pose"])'
 podman "${STORE[@]}" --runtime runc healthcheck run dikslam-check && echo "image healthcheck passed"
 podman "${STORE[@]}" exec dikslam-check id
+start=$(date +%s)
+podman "${STORE[@]}" stop -t 10 dikslam-check >/dev/null
+echo "stopped by SIGTERM in $(( $(date +%s) - start )) s, exit code $(podman "${STORE[@]}" inspect -f '{{.State.ExitCode}}' dikslam-check)"
 echo "container check passed"

@@ -41,12 +41,25 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             config.store.db_path.display()
         );
         std::io::stdout().flush()?;
-        app.run_until(async {
-            let _ = tokio::signal::ctrl_c().await;
-        })
-        .await?;
+        app.run_until(shutdown_signal()).await?;
         anyhow::Ok(())
     })
+}
+
+/// Completes on Ctrl-C (SIGINT) or SIGTERM (what `podman stop` and `docker stop` send).
+async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        if let Ok(mut term) = signal(SignalKind::terminate()) {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+    }
+    let _ = tokio::signal::ctrl_c().await;
 }
 
 /// Logs to stderr, filtered by `RUST_LOG` (default `info`).
