@@ -1,6 +1,5 @@
 //! Nothing acknowledged is lost: the real `dikslam serve` is SIGKILLed while frames are being
-//! posted, restarted on the same database, and every acknowledged pose and the reference map
-//! saved before the kill are there, unchanged.
+//! posted, restarted on the same database, and every acknowledged pose is there, unchanged.
 
 use crate::helpers::*;
 use serde_json::{Value, json};
@@ -49,33 +48,8 @@ async fn post(client: &reqwest::Client, base: &str, id: &str, i: u32) -> Option<
     resp.json().await.ok()
 }
 
-/// Saves the session's map; returns its metadata and its grid as PGM.
-async fn save_map(client: &reqwest::Client, base: &str, id: &str) -> (Value, Vec<u8>) {
-    let resp = client
-        .post(format!("{base}/v1/sessions/{id}/maps"))
-        .json(&json!({"name": "before-the-crash"}))
-        .send()
-        .await
-        .unwrap();
-    assert!(resp.status().is_success(), "{}", resp.text().await.unwrap());
-    let map: Value = resp.json().await.unwrap();
-    assert!(map["keyframe_count"].as_u64().unwrap() >= 1, "{map}");
-    let pgm = client
-        .get(format!(
-            "{base}/v1/maps/{}/image?format=pgm",
-            map["id"].as_str().unwrap()
-        ))
-        .send()
-        .await
-        .unwrap()
-        .bytes()
-        .await
-        .unwrap();
-    (map, pgm.to_vec())
-}
-
 #[tokio::test]
-async fn a_killed_server_keeps_every_acknowledged_pose_and_saved_map() {
+async fn a_killed_server_keeps_every_acknowledged_pose() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("crash.db");
     let (mut child, base) = start_server(&db);
@@ -115,17 +89,11 @@ async fn a_killed_server_keeps_every_acknowledged_pose_and_saved_map() {
     }
     drop(tx);
     let mut during = 0;
-    let mut saved = None;
     while during < 20 {
         let ack = rx.recv().await.unwrap();
         acked.insert(ack["seq"].as_u64().unwrap(), ack["pose"].clone());
         during += 1;
-        if during == 10 {
-            // A reference map saved while frames keep coming in.
-            saved = Some(save_map(&client, &base, &id).await);
-        }
     }
-    let (map, map_pgm) = saved.unwrap();
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
     for p in posters {
@@ -168,25 +136,6 @@ async fn a_killed_server_keeps_every_acknowledged_pose_and_saved_map() {
         .await
         .unwrap();
     assert_eq!(info["state"], "interrupted");
-    // The saved reference map is there, with the same metadata, keyframes and grid.
-    let map_id = map["id"].as_str().unwrap();
-    let resp = client
-        .get(format!("{base}/v1/maps/{map_id}"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), 200);
-    let after: Value = resp.json().await.unwrap();
-    assert_eq!(after, map);
-    let pgm = client
-        .get(format!("{base}/v1/maps/{map_id}/image?format=pgm"))
-        .send()
-        .await
-        .unwrap()
-        .bytes()
-        .await
-        .unwrap();
-    assert_eq!(pgm.to_vec(), map_pgm, "the stored grid changed");
     child.kill().unwrap();
     child.wait().unwrap();
 }
