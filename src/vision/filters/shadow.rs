@@ -22,6 +22,10 @@ pub struct ShadowConfig {
     pub ring_width_px: usize,
     pub min_ring_px: usize,
     pub darker_ratio: f64,
+    /// Largest chromaticity change (max over channels of |c/(R+G+B)| component vs ring) a
+    /// shadow may have. Shadows keep roughly the colour of the surface they fall on (a bluish
+    /// skylight shadow shifts by about 0.13); a saturated object on a grey wall shifts far more.
+    pub max_chroma_shift: f64,
     pub gain_min: f64,
     pub gain_max: f64,
     pub open_mask: bool,
@@ -36,6 +40,7 @@ impl Default for ShadowConfig {
             ring_width_px: 3,
             min_ring_px: 20,
             darker_ratio: 0.85,
+            max_chroma_shift: 0.15,
             gain_min: 0.5,
             gain_max: 4.0,
             open_mask: true,
@@ -59,6 +64,9 @@ impl ShadowConfig {
         if !(self.darker_ratio > 0.0 && self.darker_ratio.is_finite()) {
             return bad("darker_ratio", "must be a positive number");
         }
+        if !(self.max_chroma_shift > 0.0 && self.max_chroma_shift.is_finite()) {
+            return bad("max_chroma_shift", "must be a positive number");
+        }
         if !(self.gain_min > 0.0 && self.gain_min <= self.gain_max && self.gain_max.is_finite()) {
             return bad("gain_min", "need 0 < gain_min ≤ gain_max < ∞");
         }
@@ -73,6 +81,9 @@ pub enum ShadowDecision {
     Compensated,
     /// Not darker than `darker_ratio` × its ring: a saturated object, not a shadow.
     NotDarker,
+    /// Its chromaticity differs from its ring's by more than `max_chroma_shift`: a differently
+    /// coloured surface, not a shadow on its surroundings.
+    OtherColour,
     /// Larger than `max_area_frac` of the image: a dark scene.
     TooLarge,
     /// Fewer than `min_ring_px` ring pixels to match against.
@@ -135,6 +146,16 @@ impl Moments {
         let var = (self.sq[c] as f64 * n - (self.sum[c] as f64).powi(2)) / (n * n);
         var.max(0.0).sqrt()
     }
+    /// Largest per-channel difference of the mean chromaticity c/(R+G+B) from `other`'s.
+    fn chroma_shift(&self, other: &Moments) -> f64 {
+        let chroma = |m: &Moments| {
+            let total = (m.sum[0] + m.sum[1] + m.sum[2]).max(1) as f64;
+            m.sum.map(|s| s as f64 / total)
+        };
+        let (a, b) = (chroma(self), chroma(other));
+        (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)
+    }
+
     fn mean_intensity(&self) -> f64 {
         (self.sum[0] + self.sum[1] + self.sum[2]) as f64 / (3.0 * self.n as f64)
     }
@@ -264,6 +285,8 @@ pub fn shadow_filter(
             ShadowDecision::RingTooSmall
         } else if mean_i >= cfg.darker_ratio * ring_i {
             ShadowDecision::NotDarker
+        } else if ck.chroma_shift(rk) > cfg.max_chroma_shift {
+            ShadowDecision::OtherColour
         } else {
             let mut lut = Box::new([[0u8; 256]; 3]);
             for c in 0..3 {
@@ -580,6 +603,35 @@ mod tests {
         );
         let empty = RgbImage::new(0, 0);
         assert!(shadow_filter(&empty, &ShadowConfig::default(), Bands::SERIAL).is_ok());
+    }
+
+    #[test]
+    fn a_dark_coloured_patch_on_a_grey_wall_is_no_shadow() {
+        // Darker than its ring and saturated enough to pass the NDI split, but purple on grey.
+        let img = RgbImage::from_fn(64, 64, |u, v| {
+            if (20..40).contains(&u) && (20..40).contains(&v) {
+                Rgb([70, 30, 110])
+            } else {
+                Rgb([160, 158, 150])
+            }
+        });
+        let out = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0);
+        assert_eq!(out.image, img);
+        assert_eq!(
+            out.report.components[0].decision,
+            ShadowDecision::OtherColour
+        );
+        // The same patch in the grey's own colour, only darker, is a shadow.
+        let img = RgbImage::from_fn(64, 64, |u, v| {
+            if (20..40).contains(&u) && (20..40).contains(&v) {
+                Rgb([64, 63, 66])
+            } else {
+                Rgb([160, 158, 150])
+            }
+        });
+        let out = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 400);
     }
 
     #[test]
