@@ -1,99 +1,140 @@
-//! D* Lite on a building-sized map: the first plan, and the replan after an object appears,
-//! against A* from scratch on the changed map. Cells expanded are printed once per case.
+//! D* Lite on the simulator's building (the default world rasterised at 0.05 m by
+//! `sim::floor_map`): the first plan, then the replan after an object is added on the path
+//! (near and far ahead of the robot, or across the hall door the path goes through) or removed
+//! beside it, against A* from scratch on the changed map. Cells expanded and path costs are
+//! printed once per case.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use dikslam::geometry::Pose2;
-use dikslam::nav::{CostParams, Costmap, LivePlanner, astar};
-use dikslam::slam::{FREE, OCCUPIED, OccupancyMap};
+use dikslam::nav::{CostParams, Costmap, LivePlanner, Plan, astar};
+use dikslam::sim::world::{Object, ObjectKind};
+use dikslam::sim::{default_world, floor_map, paint_footprint};
+use dikslam::slam::{OCCUPIED, OccupancyMap};
 use std::hint::black_box;
 
 const RES_M: f64 = 0.05;
 
-/// Marks the axis-aligned rectangle [x0, x1] × [y0, y1] (metres) with `value`.
-fn fill(m: &mut OccupancyMap, (x0, y0): (f64, f64), (x1, y1): (f64, f64), value: i8) {
-    let (cx0, cy0) = m.world_to_cell_unbounded(x0, y0);
-    let (cx1, cy1) = m.world_to_cell_unbounded(x1, y1);
-    for y in cy0..=cy1 {
-        for x in cx0..=cx1 {
-            if m.contains(x, y) {
-                m.set(x, y, value).expect("inside");
-            }
-        }
+/// From the west corner, east along the long passage, to the north corner at the top of the
+/// short passage.
+const FROM: (f64, f64) = (1.5, 1.3);
+const TO: (f64, f64) = (34.3, 16.0);
+/// Where the robot has driven to (in the long passage) when the map changes.
+const ROBOT: (f64, f64) = (8.0, 1.3);
+
+fn a_box(x_m: f64, y_m: f64, size_m: [f64; 2]) -> Object {
+    Object {
+        id: 1000,
+        kind: ObjectKind::Box,
+        zone: "long_passage".into(),
+        x_m,
+        y_m,
+        yaw_rad: 0.0,
+        size_m,
+        height_m: 0.6,
+        material: "cardboard".into(),
     }
 }
 
-/// A 60 m × 30 m floor: a 4 m passage along its length, ten 6 m rooms on each side with 1 m
-/// doors onto it, walls 0.1 m thick.
-fn building() -> OccupancyMap {
-    let mut m = OccupancyMap::filled(1200, 600, RES_M, Pose2::identity(), FREE).expect("valid");
-    let wall = 0.1;
-    fill(&mut m, (0.0, 0.0), (60.0, wall), OCCUPIED);
-    fill(&mut m, (0.0, 30.0 - wall), (60.0, 30.0), OCCUPIED);
-    fill(&mut m, (0.0, 0.0), (wall, 30.0), OCCUPIED);
-    fill(&mut m, (60.0 - wall, 0.0), (60.0, 30.0), OCCUPIED);
-    for y in [13.0, 17.0] {
-        fill(&mut m, (0.0, y), (60.0, y + wall), OCCUPIED);
-    }
-    for i in 0..10 {
-        let x = 6.0 * f64::from(i);
-        if i > 0 {
-            fill(&mut m, (x, 0.0), (x + wall, 13.0), OCCUPIED);
-            fill(&mut m, (x, 17.0), (x + wall, 30.0), OCCUPIED);
-        }
-        fill(&mut m, (x + 2.5, 13.0), (x + 3.5, 13.0 + wall), FREE);
-        fill(&mut m, (x + 2.5, 17.0), (x + 3.5, 17.0 + wall), FREE);
-    }
-    m
+/// A 0.6 m × 0.45 m box standing on the plan `metres` ahead of its start.
+fn box_ahead(plan: &Plan, metres: f64) -> Object {
+    let k = ((metres / RES_M) as usize).min(plan.poses.len() - 1);
+    let p = plan.poses[k];
+    a_box(p.x, p.y, [0.6, 0.45])
 }
 
-fn with_box(map: &OccupancyMap, centre: (f64, f64)) -> OccupancyMap {
-    let mut m = map.clone();
-    let h = 0.3;
-    fill(
-        &mut m,
-        (centre.0 - h, centre.1 - h),
-        (centre.0 + h, centre.1 + h),
-        OCCUPIED,
-    );
-    m
+struct Case {
+    name: &'static str,
+    map: OccupancyMap,
 }
 
 fn bench_nav(c: &mut Criterion) {
-    let map = building();
+    let world = default_world();
+    let map = floor_map(&world, RES_M).expect("the default world rasterises");
     let params = CostParams::default();
-    // From a room at the west end, south side, to a room at the east end, north side.
-    let (from, to) = ((3.0, 5.0), (57.0, 25.0));
-    let mut planned = LivePlanner::new(&map, params, from, to).expect("inside");
+    let mut planned = LivePlanner::new(&map, params, FROM, TO).expect("inside");
     let first = planned.plan().expect("a path");
-    // The robot has driven into the passage; a box appears on its current path about 2 m
-    // ahead (near) or 30 m ahead (far).
-    let robot = (10.0, 15.0);
-    planned.move_start(robot).expect("inside");
+    planned.move_start(ROBOT).expect("inside");
     let current = planned.plan().expect("a path");
-    let ahead = |metres: f64| {
-        let k = ((metres / RES_M) as usize).min(current.poses.len() - 1);
-        (current.poses[k].x, current.poses[k].y)
-    };
-    let near = with_box(&map, ahead(2.0));
-    let far = with_box(&map, ahead(30.0));
+
+    let mut cases = Vec::new();
+    for (name, metres) in [("add_near", 3.0), ("add_far", 20.0)] {
+        let mut m = map.clone();
+        paint_footprint(&mut m, &box_ahead(&current, metres).footprint(), OCCUPIED);
+        cases.push(Case { name, map: m });
+    }
+    // A row of boxes across the hall's east door (y 11–13 m), which the plan goes through.
+    let mut m = map.clone();
+    paint_footprint(
+        &mut m,
+        &a_box(33.0, 12.0, [0.45, 2.4]).footprint(),
+        OCCUPIED,
+    );
+    cases.push(Case {
+        name: "block_door",
+        map: m,
+    });
+    // The long-passage object the current path passes closest to, ahead of the robot.
+    let nearest = world
+        .objects
+        .iter()
+        .filter(|o| o.zone == "long_passage" && o.x_m > ROBOT.0 + 2.0)
+        .min_by(|a, b| {
+            let d = |o: &Object| {
+                current
+                    .poses
+                    .iter()
+                    .map(|p| (p.x - o.x_m).hypot(p.y - o.y_m))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .expect("the passage has objects");
+    let mut without = world.clone();
+    without.objects.retain(|o| o.id != nearest.id);
+    cases.push(Case {
+        name: "remove_beside",
+        map: floor_map(&without, RES_M).expect("rasterises"),
+    });
 
     eprintln!(
-        "nav bench: map {}x{} cells at {RES_M} m; first plan {} cells expanded, length {:.2} m",
-        map.width, map.height, first.cells_expanded, first.length_m
+        "nav bench: {} map {}x{} cells at {RES_M} m; first plan {} cells expanded, length \
+         {:.2} m, cost {:.4}; from the robot at {ROBOT:?}: cost {:.4}, through the hall's \
+         east door: {}",
+        world.name,
+        map.width,
+        map.height,
+        first.cells_expanded,
+        first.length_m,
+        first.cost,
+        current.cost,
+        current
+            .poses
+            .iter()
+            .any(|p| (p.x - 33.0).abs() < 0.1 && (11.0..13.0).contains(&p.y))
     );
-    for (name, changed) in [("near", &near), ("far", &far)] {
+    let cm = Costmap::from_map(&map, params).expect("valid");
+    let (s, g) = (
+        cm.world_to_cell(FROM.0, FROM.1).expect("inside"),
+        cm.world_to_cell(TO.0, TO.1).expect("inside"),
+    );
+    let reference = astar(&cm, s, g).expect("a path");
+    eprintln!(
+        "nav bench: first plan A* from scratch {} cells expanded (cost {:.4})",
+        reference.expanded, reference.path.cost
+    );
+    for case in &cases {
         let mut p = planned.clone();
-        let up = p.update_map(changed).expect("same grid");
+        let up = p.update_map(&case.map).expect("same grid");
         let replan = p.plan().expect("a path");
-        let cm = Costmap::from_map(changed, params).expect("valid");
-        let start = cm.world_to_cell(robot.0, robot.1).expect("inside");
-        let goal = cm.world_to_cell(to.0, to.1).expect("inside");
+        let cm = Costmap::from_map(&case.map, params).expect("valid");
+        let start = cm.world_to_cell(ROBOT.0, ROBOT.1).expect("inside");
+        let goal = cm.world_to_cell(TO.0, TO.1).expect("inside");
         let reference = astar(&cm, start, goal).expect("a path");
         eprintln!(
-            "nav bench: box {name}: {} cost-map cells changed; plan cost before {:.4}; D* Lite \
-             replan {} cells expanded (cost {:.4}), A* from scratch {} (cost {:.4})",
+            "nav bench: {}: {} map cells, {} cost-map cells changed; D* Lite replan {} cells \
+             expanded (cost {:.4}), A* from scratch {} (cost {:.4})",
+            case.name,
+            up.map_cells_changed,
             up.cost_cells_changed,
-            current.cost,
             replan.cells_expanded,
             replan.cost,
             reference.expanded,
@@ -105,31 +146,32 @@ fn bench_nav(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("first_plan_with_costmap", |b| {
         b.iter(|| {
-            let mut p = LivePlanner::new(black_box(&map), params, from, to).expect("inside");
+            let mut p = LivePlanner::new(black_box(&map), params, FROM, TO).expect("inside");
             black_box(p.plan().expect("a path"))
         })
     });
-    let cm = Costmap::from_map(&map, params).expect("valid");
-    let (s, g) = (
-        cm.world_to_cell(from.0, from.1).expect("inside"),
-        cm.world_to_cell(to.0, to.1).expect("inside"),
-    );
     group.bench_function("costmap_only", |b| {
         b.iter(|| black_box(Costmap::from_map(black_box(&map), params).expect("valid")))
     });
     group.bench_function("astar_from_scratch", |b| {
         b.iter(|| black_box(astar(&cm, s, g).expect("a path")))
     });
-    for (name, changed) in [("near", &near), ("far", &far)] {
-        group.bench_function(format!("replan_box_{name}"), |b| {
+    for case in &cases {
+        group.bench_function(format!("replan_{}", case.name), |b| {
             b.iter_batched(
                 || planned.clone(),
                 |mut p| {
-                    p.update_map(changed).expect("same grid");
+                    p.update_map(&case.map).expect("same grid");
                     black_box(p.plan().expect("a path"))
                 },
                 BatchSize::LargeInput,
             )
+        });
+        let changed = Costmap::from_map(&case.map, params).expect("valid");
+        let start = changed.world_to_cell(ROBOT.0, ROBOT.1).expect("inside");
+        let goal = changed.world_to_cell(TO.0, TO.1).expect("inside");
+        group.bench_function(format!("astar_after_{}", case.name), |b| {
+            b.iter(|| black_box(astar(&changed, start, goal).expect("a path")))
         });
     }
     group.finish();

@@ -1,129 +1,140 @@
-//! A plan through a building's long passage while objects are removed and added (a seeded
-//! script in the spirit of the simulator's `dynamic` scenario): after every change the D* Lite
-//! plan must equal A* from scratch and never touch a blocked cell.
+//! The simulator's `dynamic` scenario on its building (rasterised by `sim::floor_map`): a plan
+//! from classroom 1 through the long passage to classroom 6, kept by `LivePlanner` while the
+//! scenario's object removals are applied one at a time and the robot drives on, then while
+//! the removed objects are put back (seeded order) on a second trip. After every change the
+//! plan must cost exactly what A* finds from scratch and never touch a blocked or occupied cell.
 
-use dikslam::geometry::Pose2;
-use dikslam::nav::{CellClass, CostParams, Costmap, LivePlanner, NavError, astar};
-use dikslam::slam::{FREE, OCCUPIED, OccupancyMap};
-use rand::{Rng, SeedableRng};
+use dikslam::nav::{CellClass, CostParams, Costmap, LivePlanner, NavError, Plan, astar};
+use dikslam::sim::{ChangeKind, Scenario, ScenarioKind, SimOptions, World, floor_map};
+use dikslam::slam::OccupancyMap;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeSet;
 
 const RES_M: f64 = 0.05;
+/// Inside classroom 1 and classroom 6 (south of the passage, doors onto it).
+const FROM: (f64, f64) = (5.5, -2.0);
+const TO: (f64, f64) = (30.5, -2.0);
+/// How far the robot drives along the plan between two changes.
+const DRIVE_CELLS: usize = 20;
 
-fn fill(m: &mut OccupancyMap, (x0, y0): (f64, f64), (x1, y1): (f64, f64), value: i8) {
-    let (cx0, cy0) = m.world_to_cell_unbounded(x0, y0);
-    let (cx1, cy1) = m.world_to_cell_unbounded(x1, y1);
-    for y in cy0..=cy1 {
-        for x in cx0..=cx1 {
-            if m.contains(x, y) {
-                m.set(x, y, value).unwrap();
-            }
-        }
-    }
+fn map_with(world: &World, present: &BTreeSet<u32>) -> OccupancyMap {
+    let mut w = world.clone();
+    w.objects.retain(|o| present.contains(&o.id));
+    floor_map(&w, RES_M).unwrap()
 }
 
-/// 30 m × 12 m: a 3 m long passage (y 4.5–7.5 m) between two rows of five rooms with doors.
-fn building() -> OccupancyMap {
-    let mut m = OccupancyMap::filled(600, 240, RES_M, Pose2::identity(), FREE).unwrap();
-    let w = 0.1;
-    fill(&mut m, (0.0, 0.0), (30.0, w), OCCUPIED);
-    fill(&mut m, (0.0, 12.0 - w), (30.0, 12.0), OCCUPIED);
-    fill(&mut m, (0.0, 0.0), (w, 12.0), OCCUPIED);
-    fill(&mut m, (30.0 - w, 0.0), (30.0, 12.0), OCCUPIED);
-    for y in [4.5, 7.5] {
-        fill(&mut m, (0.0, y), (30.0, y + w), OCCUPIED);
+/// The plan costs what A* finds on the true cost map and crosses no blocked or occupied cell.
+fn check(plan: &Plan, map: &OccupancyMap, truth: &Costmap, what: &str) {
+    for c in &plan.cells {
+        assert_ne!(truth.class(*c), CellClass::Blocked, "{what}: blocked {c:?}");
+        let v = map.get(i64::from(c.x), i64::from(c.y)).unwrap();
+        assert!(v < CostParams::default().occupied_percent, "{what}: {c:?}");
     }
-    for i in 0..5 {
-        let x = 6.0 * f64::from(i);
-        if i > 0 {
-            fill(&mut m, (x, 0.0), (x + w, 4.5), OCCUPIED);
-            fill(&mut m, (x, 7.5), (x + w, 12.0), OCCUPIED);
-        }
-        fill(&mut m, (x + 2.5, 4.5), (x + 3.5, 4.5 + w), FREE);
-        fill(&mut m, (x + 2.5, 7.5), (x + 3.5, 7.5 + w), FREE);
-    }
-    m
-}
-
-/// 14 objects (0.4–0.8 m boxes) along the long passage, as in the thesis' scenario.
-fn objects(rng: &mut ChaCha8Rng) -> Vec<((f64, f64), f64)> {
-    (0..14)
-        .map(|i| {
-            let x = 1.5 + 2.0 * f64::from(i) + rng.random_range(-0.4..0.4);
-            let y = rng.random_range(5.2..6.8);
-            ((x, y), rng.random_range(0.2..0.4))
-        })
-        .collect()
-}
-
-fn with_objects(base: &OccupancyMap, objs: &[((f64, f64), f64)], present: &[bool]) -> OccupancyMap {
-    let mut m = base.clone();
-    for (&((x, y), h), &on) in objs.iter().zip(present) {
-        if on {
-            fill(&mut m, (x - h, y - h), (x + h, y + h), OCCUPIED);
-        }
-    }
-    m
+    let reference = astar(truth, plan.cells[0], *plan.cells.last().unwrap()).unwrap();
+    assert!(
+        (plan.cost - reference.path.cost).abs() <= 1e-9,
+        "{what}: D* Lite {} vs A* {}",
+        plan.cost,
+        reference.path.cost
+    );
 }
 
 #[test]
-fn passage_plan_stays_valid_as_objects_come_and_go() {
-    let base = building();
+fn passage_plan_stays_valid_as_the_dynamic_scenario_removes_and_returns_objects() {
     let params = CostParams::default();
     for seed in [1u64, 2, 3] {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let objs = objects(&mut rng);
-        let mut present = vec![true; objs.len()];
-        let mut map = with_objects(&base, &objs, &present);
-        // From the west end of the passage to a room at its east end, north side.
-        let (from, to) = ((0.6, 6.0), (27.0, 10.0));
-        let mut lp = LivePlanner::new(&map, params, from, to).unwrap();
-        let mut robot = from;
-        let mut planned = 0;
-        for step in 0..25 {
-            // Remove or add one object, sometimes two.
-            for _ in 0..rng.random_range(1..=2) {
-                let k = rng.random_range(0..objs.len());
-                present[k] = !present[k];
+        let opts = SimOptions {
+            seed,
+            frames: Some(1),
+            ..SimOptions::default()
+        };
+        let run = Scenario::new(ScenarioKind::Dynamic, &opts).unwrap();
+        let world = run.world().clone();
+        let removed: Vec<u32> = run
+            .truth()
+            .object_changes
+            .iter()
+            .filter(|c| c.kind == ChangeKind::Removed)
+            .map(|c| c.object_id)
+            .collect();
+        assert_eq!(removed.len(), 21, "the thesis' 21 removals");
+        let mut returned = removed.clone();
+        returned.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+
+        let mut present: BTreeSet<u32> = world.objects.iter().map(|o| o.id).collect();
+        let mut map = map_with(&world, &present);
+        let mut lp = LivePlanner::new(&map, params, FROM, TO).unwrap();
+        let first = lp.plan().unwrap();
+        check(
+            &first,
+            &map,
+            &Costmap::from_map(&map, params).unwrap(),
+            "first",
+        );
+        // Out of classroom 1's door, along the passage, into classroom 6's door.
+        assert!(
+            first.length_m > 27.0 && first.length_m < 32.0,
+            "{}",
+            first.length_m
+        );
+        let in_passage = |p: &dikslam::geometry::Pose2| p.y > 0.0 && p.y < 2.6;
+        assert!(
+            first
+                .poses
+                .iter()
+                .filter(|p| p.x > 6.0 && p.x < 29.0)
+                .all(in_passage)
+        );
+        let (mut repaired, mut blocked) = (0, 0);
+        let mut costs = BTreeSet::new();
+        let steps = removed
+            .iter()
+            .map(|&id| (id, false))
+            .chain(returned.iter().map(|&id| (id, true)));
+        for (step, (id, back)) in steps.enumerate() {
+            let what = format!("seed {seed} step {step} object {id}");
+            if back && step == removed.len() {
+                // Second trip: the robot starts again from classroom 1.
+                lp.move_start(FROM).unwrap();
             }
-            map = with_objects(&base, &objs, &present);
-            lp.update_map(&map).unwrap();
+            if back {
+                present.insert(id);
+            } else {
+                present.remove(&id);
+            }
+            map = map_with(&world, &present);
+            if lp.update_map(&map).unwrap().cost_cells_changed > 0 {
+                repaired += 1;
+            }
             let truth = Costmap::from_map(&map, params).unwrap();
             match lp.plan() {
                 Ok(plan) => {
-                    planned += 1;
-                    for c in &plan.cells {
-                        assert_ne!(
-                            truth.class(*c),
-                            CellClass::Blocked,
-                            "seed {seed} step {step}"
-                        );
-                        let v = map.get(i64::from(c.x), i64::from(c.y)).unwrap();
-                        assert!(v < params.occupied_percent);
-                    }
-                    let s = plan.cells[0];
-                    let g = *plan.cells.last().unwrap();
-                    let reference = astar(&truth, s, g).unwrap();
-                    assert!(
-                        (plan.cost - reference.path.cost).abs() <= 1e-9,
-                        "seed {seed} step {step}"
-                    );
-                    // Drive a few cells along the plan before the next change.
-                    let next = plan.poses[plan.poses.len().min(40) - 1];
-                    robot = (next.x, next.y);
-                    if lp.move_start(robot).is_err() {
-                        unreachable!("a pose of the plan is inside the map");
-                    }
+                    check(&plan, &map, &truth, &what);
+                    costs.insert(plan.cost.to_bits());
+                    let next = plan.poses[DRIVE_CELLS.min(plan.poses.len() - 1)];
+                    lp.move_start((next.x, next.y)).unwrap();
                 }
-                Err(NavError::NoPath { .. }) | Err(NavError::StartBlocked(_)) => {
-                    // The objects closed the passage (or landed on the robot): A* must agree.
-                    let s = truth.world_to_cell(robot.0, robot.1).unwrap();
-                    let g = truth.world_to_cell(to.0, to.1).unwrap();
-                    assert!(astar(&truth, s, g).is_err(), "seed {seed} step {step}");
+                Err(NavError::StartBlocked(cell)) => {
+                    // The object came back onto the robot: A* sees the same blocked start.
+                    assert_eq!(truth.class(cell), CellClass::Blocked, "{what}");
+                    blocked += 1;
+                    lp.move_start(FROM).unwrap();
+                    check(&lp.plan().unwrap(), &map, &truth, &what);
                 }
-                Err(e) => panic!("seed {seed} step {step}: {e}"),
+                Err(e) => panic!("{what}: {e}"),
             }
         }
-        assert!(planned > 10, "seed {seed}: only {planned} plans");
+        eprintln!(
+            "seed {seed}: {repaired} of 42 changes touched the cost map, {} distinct plan \
+             costs, {blocked} times an object came back onto the robot",
+            costs.len()
+        );
+        assert_eq!(
+            repaired, 42,
+            "seed {seed}: every change moves cost-map cells"
+        );
+        assert!(costs.len() > 10, "seed {seed}: plans hardly changed");
     }
 }

@@ -30,10 +30,12 @@
 //! * Masks: see [`render::lighting`] for their exact definitions.
 //!
 //! Modules: `world` (file format), `default_world`, `route`, `odometry`, `render` (scene,
-//! camera, lighting, lidar), `noise`, `scenarios`, `run`, `writer`, `preview`.
+//! camera, lighting, lidar), `noise`, `scenarios`, `run`, `writer`, `preview`, `floor_map`
+//! (the world as an occupancy grid, for navigation).
 
 mod default_world;
 mod error;
+pub mod floor_map;
 pub mod noise;
 pub mod odometry;
 pub mod preview;
@@ -46,6 +48,7 @@ pub mod writer;
 
 pub use default_world::default_world;
 pub use error::SimError;
+pub use floor_map::{floor_map, paint_footprint};
 pub use render::{Lighting, SunPosition};
 pub use run::{Scenario, SimFrame, SimFrames, SimRun};
 pub use scenarios::{
