@@ -1204,6 +1204,28 @@ components:
           format: int64
           description: Goes up by one each time the plan changes (new path, or it became impossible).
           minimum: 0
+    PlanMessage:
+      type: object
+      description: 'The plan message of the live stream: `plan` when there is a path, `problem` when not.'
+      required:
+      - type
+      - version
+      properties:
+        plan:
+          oneOf:
+          - $ref: '#/components/schemas/PlanDto'
+          - type: 'null'
+        problem:
+          oneOf:
+          - $ref: '#/components/schemas/Problem'
+          - type: 'null'
+        type:
+          type: string
+          description: Always `plan`.
+        version:
+          type: integer
+          format: int64
+          minimum: 0
     PlanRequest:
       type: object
       description: Body of `POST /v1/sessions/{id}/plan`.

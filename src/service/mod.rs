@@ -59,6 +59,7 @@ pub enum StartError {
                        Errors are application/problem+json with a stable `type`. There is no authentication.",
         license(name = "MIT OR Apache-2.0")
     ),
+    components(schemas(PlanMessage)),
     tags(
         (name = "sessions", description = "One engine per robot run"),
         (name = "frames", description = "Sensor data in"),
