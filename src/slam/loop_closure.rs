@@ -6,7 +6,6 @@ use super::config::KeyframeConfig;
 use super::keyframes::Keyframe;
 use super::place_recognition::{Candidate, PlaceIndex, verify};
 use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
-use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::Pose2;
 use nalgebra::Matrix3;
@@ -147,8 +146,12 @@ impl LoopCloser {
                 ));
             }
         }
-        let query_desc = ScanDescriptor::from_scan(&newest.scan, newest.sensor_mount);
-        for c in index.rank(keyframes, &query_desc, |j| j < limit && old_enough(j), 1) {
+        // The index runs parallel to the keyframes, so it already holds the newest one's.
+        let query_desc = index.descriptor(k);
+        let by_descriptor = query_desc.map_or_else(Vec::new, |d| {
+            index.rank(keyframes, d, |j| j < limit && old_enough(j), 1)
+        });
+        for c in by_descriptor {
             if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4) {
                 // A place found by appearance alone must explain more of the scan.
                 tries.push((

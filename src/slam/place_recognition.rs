@@ -52,6 +52,11 @@ impl PlaceIndex {
         self.descriptors.is_empty()
     }
 
+    /// The descriptor of keyframe `i`.
+    pub fn descriptor(&self, i: usize) -> Option<&ScanDescriptor> {
+        self.descriptors.get(i)
+    }
+
     /// The `k` keyframes whose descriptors are nearest `query` among those `allowed`, each with
     /// the base pose that the descriptor's yaw suggests (the candidate's position, rotated).
     pub fn rank(
@@ -61,7 +66,7 @@ impl PlaceIndex {
         allowed: impl Fn(usize) -> bool,
         k: usize,
     ) -> Vec<Candidate> {
-        let mut out: Vec<Candidate> = self
+        let out: Vec<Candidate> = self
             .descriptors
             .iter()
             .enumerate()
@@ -77,11 +82,6 @@ impl PlaceIndex {
                 })
             })
             .collect();
-        out.sort_by(|a, b| {
-            a.distance
-                .total_cmp(&b.distance)
-                .then(a.keyframe.cmp(&b.keyframe))
-        });
         spread_out(out, k)
     }
 }
@@ -98,7 +98,7 @@ pub fn rank_signatures(
     if query.is_blank() {
         return Vec::new();
     }
-    let mut out: Vec<Candidate> = keyframes
+    let out: Vec<Candidate> = keyframes
         .iter()
         .enumerate()
         .filter(|(i, _)| allowed(*i))
@@ -111,19 +111,19 @@ pub fn rank_signatures(
             })
         })
         .collect();
-    out.sort_by(|a, b| {
+    spread_out(out, k)
+}
+
+/// Keeps the best `k` candidates (lowest distance, then lowest index), skipping any within 1 m
+/// of a better one (§11 step 1), so the list covers `k` distinct places.
+fn spread_out(mut candidates: Vec<Candidate>, k: usize) -> Vec<Candidate> {
+    candidates.sort_by(|a, b| {
         a.distance
             .total_cmp(&b.distance)
             .then(a.keyframe.cmp(&b.keyframe))
     });
-    spread_out(out, k)
-}
-
-/// Keeps the best `k` candidates, skipping any within 1 m of a better one (§11 step 1), so the
-/// list covers `k` distinct places.
-fn spread_out(sorted: Vec<Candidate>, k: usize) -> Vec<Candidate> {
     let mut kept: Vec<Candidate> = Vec::with_capacity(k);
-    for c in sorted {
+    for c in candidates {
         if kept.len() == k {
             break;
         }

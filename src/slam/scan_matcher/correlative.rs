@@ -258,8 +258,8 @@ impl LookupTables {
 }
 
 #[cfg(test)]
-mod window_max_tests {
-    use super::forward_window_max;
+mod tests {
+    use super::*;
 
     #[test]
     fn matches_the_direct_maximum_for_every_step_and_stride() {
@@ -281,11 +281,6 @@ mod window_max_tests {
             [1, 4, 7, 10].iter().map(|&i| src[i]).fold(0.0, f32::max)
         );
     }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
 
     #[test]
     fn coarse_table_bounds_the_fine_table() {
