@@ -1,7 +1,8 @@
-//! §8 change detection: cells whose state flipped against a reference snapshot (occupied→free
-//! "removed", free→occupied "appeared") and held for ≥ 3 observations, grouped into
-//! 8-connected regions of ≥ 2 cells.
+//! §8 change detection: cells whose settled state (held for ≥ 3 observations) differs from
+//! their reference state (occupied→free "removed", free→occupied "appeared"), grouped into
+//! regions and reported once each.
 
+use super::config::ChangeConfig;
 use super::dynamic_grid::{CellIndex, CellState, DynamicGrid};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -25,65 +26,137 @@ pub struct ChangeRegion {
     pub area_m2: f64,
 }
 
-/// Cell states frozen at one moment, only occupied and free cells kept.
+/// §8 change detection over a session: the reference state of every cell (what it settled to
+/// first, or what a stored map says), the cells whose settled state now differs, and the
+/// changes reported so far with stable ids.
 #[derive(Debug, Clone, Default)]
-pub struct ReferenceSnapshot {
-    states: HashMap<CellIndex, CellState>,
+pub struct ChangeTracker {
+    reference: HashMap<CellIndex, CellState>,
+    changed: HashMap<CellIndex, ChangeKind>,
+    reported: Vec<ChangeRegion>,
 }
 
-impl ReferenceSnapshot {
-    /// Freezes the grid's current states.
-    pub fn take(grid: &DynamicGrid) -> Self {
-        let mut states = HashMap::new();
+/// The change a cell went through from `was` to `now`, if it is one §8 counts.
+fn change_of(was: CellState, now: CellState) -> Option<ChangeKind> {
+    match (was, now) {
+        (CellState::Occupied, CellState::Free) => Some(ChangeKind::Removed),
+        (CellState::Free, CellState::Occupied) => Some(ChangeKind::Appeared),
+        _ => None,
+    }
+}
+
+impl ChangeTracker {
+    /// Makes the grid's current known states the reference (a stored map adopted, or the grid
+    /// re-rendered after its poses moved). Pending cells are dropped; reported changes stay.
+    pub fn rebase(&mut self, grid: &DynamicGrid) {
+        self.reference.clear();
+        self.changed.clear();
         grid.for_each_observed(|c, s, _| {
             if s != CellState::Unknown {
-                states.insert(c, s);
+                self.reference.insert(c, s);
             }
         });
-        Self { states }
     }
 
-    /// Number of known cells in the snapshot.
-    pub fn len(&self) -> usize {
-        self.states.len()
+    /// Folds in cells that just settled: a cell new to the reference joins it with its state;
+    /// a known one is marked changed when it settled away from its reference state, and
+    /// unmarked when it settled back.
+    pub fn observe(&mut self, grid: &DynamicGrid, settled: &[CellIndex]) {
+        for &c in settled {
+            let now = grid.state(c);
+            if now == CellState::Unknown {
+                continue;
+            }
+            match self.reference.get(&c) {
+                None => {
+                    self.reference.insert(c, now);
+                }
+                Some(&was) => match change_of(was, now) {
+                    Some(kind) => {
+                        self.changed.insert(c, kind);
+                    }
+                    None => {
+                        self.changed.remove(&c);
+                    }
+                },
+            }
+        }
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.states.is_empty()
+    /// Number of cells in the reference.
+    pub fn reference_len(&self) -> usize {
+        self.reference.len()
     }
 
-    /// Changed cells of `grid` against this snapshot, each with its kind.
-    pub fn changed_cells(
-        &self,
-        grid: &DynamicGrid,
-        min_streak: u16,
-    ) -> Vec<(CellIndex, ChangeKind)> {
-        let mut out: Vec<(CellIndex, ChangeKind)> = self
-            .states
+    /// Every change reported so far, in the order it was first seen.
+    pub fn reported(&self) -> &[ChangeRegion] {
+        &self.reported
+    }
+
+    /// Groups the changed cells into regions and returns the ones not reported before (each
+    /// with a new id). A region close to a reported one of the same kind updates it instead.
+    /// A removed cell with an occupied cell now within the margin, or an appeared cell with
+    /// one occupied in the reference within it, is left out: a wall seen a cell off, or
+    /// thinned at a grazing angle, flips cells there, and nothing was moved.
+    pub fn detect(&mut self, grid: &DynamicGrid, config: &ChangeConfig) -> Vec<ChangeRegion> {
+        let m = config.structure_margin_cells;
+        let near = |(x, y): CellIndex, occupied: &dyn Fn(CellIndex) -> bool| {
+            (-m..=m).any(|dy| (-m..=m).any(|dx| occupied((x + dx, y + dy))))
+        };
+        let occupied_now = |c: CellIndex| grid.state(c) == CellState::Occupied;
+        let occupied_before = |c: CellIndex| self.reference.get(&c) == Some(&CellState::Occupied);
+        let cells: Vec<(CellIndex, ChangeKind)> = self
+            .changed
             .iter()
-            .filter_map(|(&c, &was)| {
-                let now = grid.state(c);
-                let kind = match (was, now) {
-                    (CellState::Occupied, CellState::Free) => ChangeKind::Removed,
-                    (CellState::Free, CellState::Occupied) => ChangeKind::Appeared,
-                    _ => return None,
-                };
-                (grid.streak(c) >= min_streak).then_some((c, kind))
+            .filter(|&(&c, &kind)| match kind {
+                ChangeKind::Removed => !near(c, &occupied_now),
+                ChangeKind::Appeared => !near(c, &occupied_before),
             })
+            .map(|(&c, &k)| (c, k))
             .collect();
-        out.sort_unstable_by_key(|(c, _)| (c.1, c.0));
-        out
+        let found = regions(
+            &cells,
+            grid.resolution_m(),
+            config.min_cells,
+            config.gap_cells,
+        );
+        let mut fresh = Vec::new();
+        for r in found {
+            let near = self.reported.iter_mut().find(|q| {
+                q.kind == r.kind
+                    && (q.centroid_x_m - r.centroid_x_m).hypot(q.centroid_y_m - r.centroid_y_m)
+                        <= config.same_change_radius_m
+            });
+            match near {
+                Some(q) if r.cells > q.cells => {
+                    *q = ChangeRegion { id: q.id, ..r };
+                }
+                Some(_) => {}
+                None => {
+                    let r = ChangeRegion {
+                        id: self.reported.len() as u64,
+                        ..r
+                    };
+                    self.reported.push(r.clone());
+                    fresh.push(r);
+                }
+            }
+        }
+        fresh
     }
 }
 
-/// Groups changed cells into 8-connected regions of one kind with at least `min_cells` cells.
-/// Region ids follow the order of the lowest cell, so the result is deterministic.
+/// Groups changed cells into regions of one kind, joining cells up to `gap_cells` apart
+/// (1: 8-connected), and keeps those with at least `min_cells` cells. Region ids follow the
+/// order of the lowest cell, so the result is deterministic.
 pub fn regions(
     cells: &[(CellIndex, ChangeKind)],
     resolution_m: f64,
     min_cells: usize,
+    gap_cells: i32,
 ) -> Vec<ChangeRegion> {
     let by_cell: BTreeMap<CellIndex, ChangeKind> = cells.iter().copied().collect();
+    let g = gap_cells.max(1);
     let mut seen: HashSet<CellIndex> = HashSet::new();
     let mut out = Vec::new();
     for (&start, &kind) in &by_cell {
@@ -94,8 +167,8 @@ pub fn regions(
         let mut members = Vec::new();
         while let Some(c) = stack.pop() {
             members.push(c);
-            for dy in -1..=1 {
-                for dx in -1..=1 {
+            for dy in -g..=g {
+                for dx in -g..=g {
                     let n = (c.0 + dx, c.1 + dy);
                     if by_cell.get(&n) == Some(&kind) && seen.insert(n) {
                         stack.push(n);
@@ -124,6 +197,81 @@ pub fn regions(
 mod tests {
     use super::*;
 
+    use crate::geometry::Pose2;
+    use crate::slam::config::GridConfig;
+    use crate::slam::dynamic_grid::DynamicGrid;
+    use crate::slam::synthetic_room::{Segment, scan_room};
+
+    fn square(cx: f64, cy: f64, half: f64) -> Vec<Segment> {
+        let (a, b, c, d) = (
+            [cx - half, cy - half],
+            [cx + half, cy - half],
+            [cx + half, cy + half],
+            [cx - half, cy + half],
+        );
+        vec![(a, b), (b, c), (c, d), (d, a)]
+    }
+
+    /// Drives twice around the 8 m × 6 m room scanning it, the box at (4, 3) present on the
+    /// first lap only, and returns the changes detected on each lap.
+    fn two_laps(config: &ChangeConfig) -> (Vec<ChangeRegion>, Vec<ChangeRegion>) {
+        let room = square(4.0, 3.0, 3.0);
+        let mut with_box = room.clone();
+        with_box.extend(square(4.0, 3.0, 0.3));
+        let mut grid = DynamicGrid::new(GridConfig::default(), true);
+        grid.record_settled();
+        let mut tracker = ChangeTracker::default();
+        let mut laps = (Vec::new(), Vec::new());
+        let mut t = 0.0;
+        for lap in 0..2 {
+            let world = if lap == 0 { &with_box } else { &room };
+            for k in 0..60 {
+                let a = std::f64::consts::TAU * f64::from(k) / 60.0;
+                let p = Pose2::new(4.0 + 2.0 * a.cos(), 3.0 + 1.8 * a.sin(), a + 1.57);
+                let scan = scan_room(world, &p, 361, 270f64.to_radians(), 20.0, 0.01, t as u64);
+                grid.insert_scan(&p, &scan, None, t);
+                t += 1.0;
+                let settled = grid.take_settled();
+                tracker.observe(&grid, &settled);
+                let found = tracker.detect(&grid, config);
+                if lap == 0 { &mut laps.0 } else { &mut laps.1 }.extend(found);
+            }
+        }
+        laps
+    }
+
+    #[test]
+    fn a_removed_box_is_reported_once_and_the_walls_never() {
+        let (first, second) = two_laps(&ChangeConfig::default());
+        assert!(first.is_empty(), "{first:?}");
+        assert_eq!(second.len(), 1, "{second:?}");
+        let r = &second[0];
+        assert_eq!(r.kind, ChangeKind::Removed);
+        assert!(
+            (r.centroid_x_m - 4.0).hypot(r.centroid_y_m - 3.0) < 0.3,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn rebasing_accepts_the_current_map_and_keeps_what_was_reported() {
+        let room = square(4.0, 3.0, 3.0);
+        let mut grid = DynamicGrid::new(GridConfig::default(), true);
+        grid.record_settled();
+        let mut tracker = ChangeTracker::default();
+        let p = Pose2::new(4.0, 3.0, 0.0);
+        for k in 0..5 {
+            let scan = scan_room(&room, &p, 361, 270f64.to_radians(), 20.0, 0.0, k);
+            grid.insert_scan(&p, &scan, None, k as f64);
+        }
+        tracker.rebase(&grid);
+        assert!(tracker.reference_len() > 1000);
+        assert!(tracker.reported().is_empty());
+        let settled = grid.take_settled();
+        tracker.observe(&grid, &settled);
+        assert!(tracker.detect(&grid, &ChangeConfig::default()).is_empty());
+    }
+
     #[test]
     fn regions_are_eight_connected_and_small_ones_dropped() {
         let cells = vec![
@@ -135,7 +283,7 @@ mod tests {
             ((6, 0), ChangeKind::Appeared),
             ((7, 0), ChangeKind::Removed),
         ];
-        let r = regions(&cells, 0.1, 2);
+        let r = regions(&cells, 0.1, 2, 1);
         assert_eq!(r.len(), 2);
         assert_eq!(r[0].cells, 3);
         assert!((r[0].centroid_x_m - 0.15).abs() < 1e-12);

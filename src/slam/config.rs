@@ -168,6 +168,32 @@ impl Default for RefineConfig {
     }
 }
 
+/// §8 change detection: how changed cells become reported regions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ChangeConfig {
+    /// Cells a region needs before it is reported.
+    pub min_cells: usize,
+    /// Changed cells up to this many cells apart belong to one region.
+    pub gap_cells: i32,
+    /// A removed cell this close (in cells) to an occupied one, or an appeared cell this close
+    /// to one occupied in the reference, is not a change (a wall seen a cell off).
+    pub structure_margin_cells: i32,
+    /// A region this close to a reported one of the same kind is the same change.
+    pub same_change_radius_m: f64,
+}
+
+impl Default for ChangeConfig {
+    fn default() -> Self {
+        Self {
+            min_cells: 6,
+            gap_cells: 2,
+            structure_margin_cells: 1,
+            same_change_radius_m: 0.5,
+        }
+    }
+}
+
 /// The switches: the `baseline-mcl` preset turns all of these off.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
@@ -209,6 +235,7 @@ pub struct SessionConfig {
     pub kidnap: KidnapConfig,
     pub keyframes: KeyframeConfig,
     pub refine: RefineConfig,
+    pub changes: ChangeConfig,
 }
 
 impl Default for SessionConfig {
@@ -223,6 +250,7 @@ impl Default for SessionConfig {
             kidnap: KidnapConfig::default(),
             keyframes: KeyframeConfig::default(),
             refine: RefineConfig::default(),
+            changes: ChangeConfig::default(),
         }
     }
 }
@@ -353,6 +381,17 @@ impl SessionConfig {
         if k.bad_frames == 0 || k.lost_frames == 0 {
             return Err(bad("kidnap.bad_frames", "frame counts must be at least 1"));
         }
+        let c = &self.changes;
+        if c.min_cells == 0 {
+            return Err(bad("changes.min_cells", "must be at least 1"));
+        }
+        if !(1..=10).contains(&c.gap_cells) {
+            return Err(bad("changes.gap_cells", "must lie in 1..=10"));
+        }
+        if !(0..=10).contains(&c.structure_margin_cells) {
+            return Err(bad("changes.structure_margin_cells", "must lie in 0..=10"));
+        }
+        positive("changes.same_change_radius_m", c.same_change_radius_m)?;
         let r = &self.refine;
         if r.submap_keyframes == 0 {
             return Err(bad("refine.submap_keyframes", "must be at least 1"));

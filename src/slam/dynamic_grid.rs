@@ -10,6 +10,9 @@ use std::collections::HashMap;
 /// Cells per chunk side.
 pub const CHUNK: i32 = 64;
 
+/// A state held for this many consecutive observations is settled (§8 change detection).
+pub const SETTLED_STREAK: u16 = 3;
+
 /// The discrete state of a cell (§8: occupied above 0.65, free below 0.35).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CellState {
@@ -92,6 +95,9 @@ pub struct DynamicGrid {
     scan_counter: u32,
     /// Cells whose state changed in the last update, for deciding when to rebuild fields.
     changed_last_update: usize,
+    /// Cells that reached [`SETTLED_STREAK`] since the last [`DynamicGrid::take_settled`],
+    /// recorded only when asked for (change detection reads them).
+    settled: Option<Vec<CellIndex>>,
 }
 
 fn split(c: CellIndex) -> ((i32, i32), usize) {
@@ -110,7 +116,22 @@ impl DynamicGrid {
             epoch_s: None,
             scan_counter: 0,
             changed_last_update: 0,
+            settled: None,
         }
+    }
+
+    /// Starts recording the cells whose state settles, for [`DynamicGrid::take_settled`].
+    pub fn record_settled(&mut self) {
+        self.settled.get_or_insert_with(Vec::new);
+    }
+
+    /// The cells that settled into their current state since the last call (each cell once
+    /// per settling; empty unless recording).
+    pub fn take_settled(&mut self) -> Vec<CellIndex> {
+        self.settled
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// Cell size in metres.
@@ -222,6 +243,9 @@ impl DynamicGrid {
     pub fn clear(&mut self) {
         self.chunks.clear();
         self.scan_counter = 0;
+        if let Some(s) = self.settled.as_mut() {
+            s.clear();
+        }
     }
 
     /// Calls `f` for every observed cell with its state.
@@ -279,13 +303,21 @@ impl DynamicGrid {
         } else {
             cell.streak = 1;
         }
+        if cell.streak == SETTLED_STREAK
+            && after != CellState::Unknown
+            && let Some(s) = self.settled.as_mut()
+        {
+            s.push(c);
+        }
         after != before
     }
 
     /// Inserts a scan taken from sensor pose `sensor` (in the map frame): misses along each
     /// ray (Bresenham), a hit at each real return's endpoint; each cell at most once per scan,
-    /// a hit beating a miss. `clear_ranges_m` (per beam) gives "no return" beams a free-space
-    /// range (§6). Returns the number of cells whose state changed.
+    /// a hit beating a miss. A ray does not clear cells within one cell of the surface it hit
+    /// (the line through its neighbours' endpoints), so walls seen at grazing angles are not
+    /// eroded. `clear_ranges_m` (per beam) gives "no return" beams a free-space range (§6).
+    /// Returns the number of cells whose state changed.
     pub fn insert_scan(
         &mut self,
         sensor: &Pose2,
@@ -295,8 +327,9 @@ impl DynamicGrid {
     ) -> usize {
         self.scan_counter = self.scan_counter.wrapping_add(1).max(1);
         let max_r = self.config.max_insert_range_m;
+        let res = self.config.resolution_m;
         let origin = self.cell_of(sensor.x, sensor.y);
-        let mut rays: Vec<(CellIndex, bool)> = Vec::with_capacity(scan.len());
+        let mut rays: Vec<Ray> = Vec::with_capacity(scan.len());
         for (i, r) in scan.ranges_m.iter().enumerate() {
             let bearing = sensor.theta + scan.bearing(i);
             let (range, hit) = match r {
@@ -307,25 +340,40 @@ impl DynamicGrid {
                     None => continue,
                 },
             };
-            let end = self.cell_of(
+            let end_m = (
                 sensor.x + range * bearing.cos(),
                 sensor.y + range * bearing.sin(),
             );
-            rays.push((end, hit));
+            rays.push(Ray {
+                beam: i,
+                end: self.cell_of(end_m.0, end_m.1),
+                end_m,
+                hit,
+                tangent: None,
+            });
         }
+        set_surface_tangents(&mut rays);
         let mut changed = 0;
-        for &(end, hit) in &rays {
-            if hit && self.observe(end, true, stamp_s) {
+        for ray in &rays {
+            if ray.hit && self.observe(ray.end, true, stamp_s) {
                 changed += 1;
             }
         }
-        for &(end, hit) in &rays {
-            let mut cells = Vec::new();
-            bresenham(origin, end, &mut cells);
+        let mut cells = Vec::new();
+        for ray in &rays {
+            cells.clear();
+            bresenham(origin, ray.end, &mut cells);
             let n = cells.len();
-            for (j, c) in cells.into_iter().enumerate() {
-                if hit && j + 1 == n {
+            for (j, &c) in cells.iter().enumerate() {
+                if ray.hit && j + 1 == n {
                     continue;
+                }
+                if let Some(t) = ray.tangent {
+                    let (x, y) = self.cell_centre(c);
+                    let (dx, dy) = (x - ray.end_m.0, y - ray.end_m.1);
+                    if (dx * t.1 - dy * t.0).abs() < res && dx.hypot(dy) < SURFACE_GUARD_M {
+                        continue;
+                    }
                 }
                 if self.observe(c, false, stamp_s) {
                     changed += 1;
@@ -334,6 +382,48 @@ impl DynamicGrid {
         }
         self.changed_last_update = changed;
         changed
+    }
+}
+
+/// How far back from its endpoint a ray is kept from clearing the surface it hit.
+const SURFACE_GUARD_M: f64 = 3.0;
+
+/// One beam of a scan being inserted.
+struct Ray {
+    beam: usize,
+    end: CellIndex,
+    end_m: (f64, f64),
+    hit: bool,
+    /// Unit direction of the surface at the endpoint, from the neighbouring beams' endpoints.
+    tangent: Option<(f64, f64)>,
+}
+
+/// Estimates the surface direction at each hit from the hits of the adjacent beams that lie
+/// within [`SURFACE_GUARD_M`] of it (farther ones belong to another surface).
+fn set_surface_tangents(rays: &mut [Ray]) {
+    let near = |a: &Ray, b: &Ray| {
+        a.hit
+            && b.hit
+            && a.beam.abs_diff(b.beam) == 1
+            && (a.end_m.0 - b.end_m.0).hypot(a.end_m.1 - b.end_m.1) < SURFACE_GUARD_M
+    };
+    for i in 0..rays.len() {
+        if !rays[i].hit {
+            continue;
+        }
+        let prev = (i > 0 && near(&rays[i - 1], &rays[i])).then(|| rays[i - 1].end_m);
+        let next = (i + 1 < rays.len() && near(&rays[i + 1], &rays[i])).then(|| rays[i + 1].end_m);
+        let (a, b) = match (prev, next) {
+            (Some(p), Some(n)) => (p, n),
+            (Some(p), None) => (p, rays[i].end_m),
+            (None, Some(n)) => (rays[i].end_m, n),
+            (None, None) => continue,
+        };
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = dx.hypot(dy);
+        if len > 1e-9 {
+            rays[i].tangent = Some((dx / len, dy / len));
+        }
     }
 }
 
@@ -458,6 +548,33 @@ mod tests {
         // per miss takes 11 misses (the spec's "about 9" counts to the unknown band).
         let n = flips.unwrap();
         assert_eq!(n, 11);
+    }
+
+    #[test]
+    fn grazing_rays_do_not_erode_a_wall() {
+        use crate::slam::synthetic_room::scan_room;
+        // A corridor wall along y = 1.02 m, mapped from close by at x = 6 m, then scanned from
+        // 6 m back: there beams meet it at a few degrees, their endpoints ~0.5 m apart, and
+        // each passes through the wall cells just before its end.
+        let wall = vec![([-5.0, 1.02], [40.0, 1.02]), ([-5.0, -1.02], [40.0, -1.02])];
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        let scan_from = |g: &mut DynamicGrid, x: f64, t: f64| {
+            let p = Pose2::new(x, 0.0, 0.0);
+            let scan = scan_room(&wall, &p, 541, 270f64.to_radians(), 20.0, 0.01, t as u64);
+            g.insert_scan(&p, &scan, None, t);
+        };
+        for k in 0..5 {
+            scan_from(&mut g, 6.0, f64::from(k));
+        }
+        for k in 5..25 {
+            scan_from(&mut g, 0.0, f64::from(k));
+        }
+        let eroded = (0..40)
+            .map(|i| g.cell_of(5.0 + 0.05 * f64::from(i), 1.02))
+            .filter(|&c| g.state(c) != CellState::Occupied)
+            .count();
+        assert_eq!(eroded, 0, "wall cells not occupied");
+        assert_eq!(g.state(g.cell_of(6.0, 0.9)), CellState::Free);
     }
 
     #[test]

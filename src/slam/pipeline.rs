@@ -1,7 +1,7 @@
 //! `Session::process(Frame) -> FrameResult`: the one entry point of the engine, used by the
 //! server, `dikslam run` and the tests alike.
 
-use super::changes::{ChangeRegion, ReferenceSnapshot, regions};
+use super::changes::{ChangeKind, ChangeRegion, ChangeTracker};
 use super::config::{ConfigError, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
 use super::keyframes::{AnchoredTrajectory, Keyframe};
@@ -71,8 +71,10 @@ pub enum Event {
     ChangeDetected {
         stamp: f64,
         region_id: u64,
+        change: ChangeKind,
         centroid_x_m: f64,
         centroid_y_m: f64,
+        area_m2: f64,
     },
 }
 
@@ -187,7 +189,7 @@ pub struct Session {
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
     references: Vec<StoredReference>,
-    snapshot: Option<ReferenceSnapshot>,
+    changes: ChangeTracker,
     frames: usize,
     local_map: LocalMap,
     matcher: ScanMatcherConfig,
@@ -253,9 +255,11 @@ impl Session {
     /// Starts a session, refusing an invalid configuration.
     pub fn new(config: SessionConfig) -> Result<Self, SlamError> {
         config.validate()?;
+        let mut grid = DynamicGrid::new(config.grid, config.stages.dynamic_cells);
+        grid.record_settled();
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
-            grid: DynamicGrid::new(config.grid, config.stages.dynamic_cells),
+            grid,
             field: None,
             field_centre: Pose2::identity(),
             frames_since_field: 0,
@@ -272,7 +276,7 @@ impl Session {
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
             references: Vec::new(),
-            snapshot: None,
+            changes: ChangeTracker::default(),
             frames: 0,
             local_map: LocalMap::new(),
             matcher: ScanMatcherConfig::default(),
@@ -342,17 +346,16 @@ impl Session {
         &self.grid
     }
 
-    /// Freezes the current cell states as the reference for change detection (§8).
+    /// Makes the current cell states the reference for change detection (§8); changes
+    /// reported so far stay reported.
     pub fn take_reference_snapshot(&mut self) {
-        self.snapshot = Some(ReferenceSnapshot::take(&self.grid));
+        self.grid.take_settled();
+        self.changes.rebase(&self.grid);
     }
 
-    /// Changed regions against the reference snapshot (empty without one).
+    /// Every change detected so far (map regions that were removed or appeared).
     pub fn changes(&self) -> Vec<ChangeRegion> {
-        match &self.snapshot {
-            Some(s) => regions(&s.changed_cells(&self.grid, 3), self.grid.resolution_m(), 2),
-            None => Vec::new(),
-        }
+        self.changes.reported().to_vec()
     }
 
     /// The client says the robot was moved: the next frame starts relocalisation.
@@ -578,7 +581,8 @@ impl Session {
             })
             .collect();
         render_keyframes(&mut self.grid, &keyframes);
-        self.snapshot = Some(ReferenceSnapshot::take(&self.grid));
+        self.grid.take_settled();
+        self.changes.rebase(&self.grid);
         let mut closer = LoopCloser::new();
         for i in 0..n_ref {
             let linked = closer.add_keyframe(&keyframes[..=i], None).and_then(|()| {
@@ -658,9 +662,6 @@ impl Session {
         self.local_map.invalidate();
         if moved > 0.05 {
             self.rerender_map();
-        }
-        if self.snapshot.is_none() {
-            self.take_reference_snapshot();
         }
         Some(Event::LoopClosed {
             stamp,
@@ -822,6 +823,8 @@ impl Session {
                 stamp,
             );
         }
+        let settled = self.grid.take_settled();
+        self.changes.observe(&self.grid, &settled);
         timer.lap("map_update");
 
         let mapping = match self.config.mode {
@@ -851,6 +854,24 @@ impl Session {
             }
         }
         timer.lap("keyframes");
+
+        // Before a loop closure, which may re-render the grid and rebase the reference.
+        if keyframe_added || self.frames % 10 == 0 {
+            events.extend(
+                self.changes
+                    .detect(&self.grid, &self.config.changes)
+                    .into_iter()
+                    .map(|r| Event::ChangeDetected {
+                        stamp,
+                        region_id: r.id,
+                        change: r.kind,
+                        centroid_x_m: r.centroid_x_m,
+                        centroid_y_m: r.centroid_y_m,
+                        area_m2: r.area_m2,
+                    }),
+            );
+        }
+        timer.lap("changes");
 
         if keyframe_added
             && self.config.stages.loop_closure
@@ -898,6 +919,7 @@ impl Session {
     /// Re-renders the grid from the keyframes (after their poses moved).
     pub fn rerender_map(&mut self) {
         render_keyframes(&mut self.grid, &self.keyframes);
+        self.take_reference_snapshot();
         self.field = None;
     }
 }
