@@ -1,7 +1,8 @@
 //! The RGB-D camera: one ray per pixel through the pinhole. For a level camera (no pitch, no
 //! roll) every pixel of a column shares one horizontal direction, so the 2-D crossings are
 //! found once per column and each row only solves for its height (floor and ceiling by plane
-//! intersection); a tilted camera casts per pixel. Depth is the optical-axis distance `z`.
+//! intersection); a tilted camera casts per pixel. The pixels of a wall column share their
+//! 2-D position, so lamp shadow rays reuse their 2-D crossings down the column. Depth is the optical-axis distance `z`.
 
 use super::lighting::{Lighting, Lights, Shade, SurfacePoint, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
@@ -122,6 +123,7 @@ pub fn render(
         highlight: vec![0; w * h],
     };
     let lights = Lights::from(lighting);
+    scratch.lamp_memo.begin_frame();
     let r = pose.rotation.to_rotation_matrix();
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
@@ -129,24 +131,35 @@ pub fn render(
     let dir = |u: usize, v: usize| -> [f64; 3] {
         let xn = (u as f64 - cam.cx) / cam.fx;
         let yn = (v as f64 - cam.cy) / cam.fy;
-        [
-            m[(0, 0)] * xn + m[(0, 1)] * yn + m[(0, 2)],
-            m[(1, 0)] * xn + m[(1, 1)] * yn + m[(1, 2)],
-            m[(2, 0)] * xn + m[(2, 1)] * yn + m[(2, 2)],
-        ]
+        let z = m[(2, 0)] * xn + m[(2, 1)] * yn + m[(2, 2)];
+        if level {
+            // The horizontal part of a level camera's ray depends on the column only.
+            [m[(0, 0)] * xn + m[(0, 2)], m[(1, 0)] * xn + m[(1, 2)], z]
+        } else {
+            [
+                m[(0, 0)] * xn + m[(0, 1)] * yn + m[(0, 2)],
+                m[(1, 0)] * xn + m[(1, 1)] * yn + m[(1, 2)],
+                z,
+            ]
+        }
     };
     for u in 0..w {
-        let mut column_ready = false;
+        let mut column: Option<(f64, [f64; 2])> = None;
         for v in 0..h {
             let d = dir(u, v);
-            let hn = d[0].hypot(d[1]);
+            let (hn, u2) = match column {
+                Some(ready) if level => ready,
+                _ => {
+                    let hn = d[0].hypot(d[1]);
+                    (hn, [d[0] / hn, d[1] / hn])
+                }
+            };
             if hn < 1e-9 {
                 continue;
             }
-            let u2 = [d[0] / hn, d[1] / hn];
-            if !(level && column_ready) {
+            if !(level && column.is_some()) {
                 scene.collect_hits([c[0], c[1]], u2, MAX_RANGE_M, scratch);
-                column_ready = true;
+                column = Some((hn, u2));
             }
             let hits = std::mem::take(&mut scratch.hits);
             let k = d[2] / hn;
@@ -166,13 +179,20 @@ pub fn render(
             }
             view.cos_incidence[idx] = cos.abs() as f32;
             for ch in 0..3 {
-                view.rgb[idx * 3 + ch] = (shade_out.rgb[ch].clamp(0.0, 1.0) * 255.0).round() as u8;
+                view.rgb[idx * 3 + ch] = to_byte(shade_out.rgb[ch]);
             }
             view.shadow[idx] = if shade_out.shadow { 255 } else { 0 };
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
     view
+}
+
+/// `(c.clamp(0, 1) · 255).round()` as a byte: y + 0.5 is exact in f64, so truncating it
+/// rounds half up like `round` does for non-negative values, without a libm call.
+fn to_byte(c: f32) -> u8 {
+    let y = c.clamp(0.0, 1.0) * 255.0;
+    (f64::from(y) + 0.5) as u8
 }
 
 /// Colour, whether the depth sensor sees the surface, and the surface normal.

@@ -5,6 +5,7 @@
 //! would visit, and the lamp test does not depend on the order of crossings, so the result is
 //! the same.
 
+use super::num::cell_index;
 use super::scene::{LampR, Prim};
 
 /// Cell size of the per-lamp grids, metres (finer than the world grid: thinner hulls).
@@ -83,12 +84,9 @@ impl LampIndex {
     /// outside the lamp's grid.
     pub fn candidates(&self, li: usize, x: f64, y: f64) -> Option<&[Prim]> {
         let g = self.lamps.get(li)?;
-        let fx = ((x - g.origin[0]) / CELL_M).floor();
-        let fy = ((y - g.origin[1]) / CELL_M).floor();
-        if fx < 0.0 || fy < 0.0 || fx >= g.n as f64 || fy >= g.n as f64 {
-            return None;
-        }
-        let c = fy as usize * g.n + fx as usize;
+        let fx = cell_index((x - g.origin[0]) / CELL_M, g.n)?;
+        let fy = cell_index((y - g.origin[1]) / CELL_M, g.n)?;
+        let c = fy * g.n + fx;
         Some(&g.prims[g.starts[c] as usize..g.starts[c + 1] as usize])
     }
 }

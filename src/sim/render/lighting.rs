@@ -17,6 +17,7 @@
 //! dark channel sees.
 
 use super::scene::{Prim, Scene, Scratch, WallSurface};
+use super::shadow_memo::Span;
 use super::texture::MaterialR;
 use serde::{Deserialize, Serialize};
 
@@ -73,18 +74,43 @@ pub struct Lighting {
     pub lamps_on: bool,
 }
 
-/// The lights of a frame prepared for shading: the sun's direction is computed once.
+/// The sun prepared for shadow rays: its direction, the horizontal unit vector towards it and
+/// the climb per horizontal metre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SunRay {
+    pub dir: [f64; 3],
+    pub u: [f64; 2],
+    pub k: f64,
+}
+
+impl SunRay {
+    /// `None` when the sun cannot shine through a window (at or below the horizon, or
+    /// straight overhead).
+    pub fn new(s: [f64; 3]) -> Option<Self> {
+        let sh = s[0].hypot(s[1]);
+        if s[2] <= 0.0 || sh < 1e-9 {
+            return None;
+        }
+        Some(Self {
+            dir: s,
+            u: [s[0] / sh, s[1] / sh],
+            k: s[2] / sh,
+        })
+    }
+}
+
+/// The lights of a frame prepared for shading: the sun's rays are set up once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lights {
-    /// Unit vector towards the sun, if it is up.
-    pub sun_dir: Option<[f64; 3]>,
+    /// The sun, if it is up and can reach a window.
+    pub sun: Option<SunRay>,
     pub lamps_on: bool,
 }
 
 impl From<&Lighting> for Lights {
     fn from(l: &Lighting) -> Self {
         Self {
-            sun_dir: l.sun.map(|s| s.direction()),
+            sun: l.sun.and_then(|s| SunRay::new(s.direction())),
             lamps_on: l.lamps_on,
         }
     }
@@ -163,10 +189,14 @@ pub fn lamp_path(scene: &Scene, p: [f64; 3], l: [f64; 3], scratch: &mut Scratch)
 
 /// [`lamp_path`] for lamp `li` of the scene, testing only the lamp's candidate occluders
 /// near `p` (same answer: walls decide reach, any blocking object occludes, in any order).
+/// The 2-D crossings are kept in `scratch.lamp_memo` for the next point with the same x, y.
 pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Scratch) -> Path {
     let l = scene.lamps[li].pos;
+    if let Some(c) = scratch.lamp_memo.get(li, p[0], p[1]) {
+        return judge_spans(scene, &c.spans, p[2], (l[2] - p[2]) / c.rh, c.rh);
+    }
     let dxy = [l[0] - p[0], l[1] - p[1]];
-    let rh = dxy[0].hypot(dxy[1]);
+    let rh = (dxy[0] * dxy[0] + dxy[1] * dxy[1]).sqrt();
     let candidates = match scene.lamp_index.candidates(li, p[0], p[1]) {
         Some(c) if rh >= 1e-6 => c,
         _ => return lamp_path(scene, p, l, scratch),
@@ -174,6 +204,7 @@ pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Sc
     let u = [dxy[0] / rh, dxy[1] / rh];
     let k = (l[2] - p[2]) / rh;
     let o = [p[0], p[1]];
+    let spans = scratch.lamp_memo.fill(li, p[0], p[1], rh);
     for &prim in candidates {
         let Some(h) = scene.intersect_span(prim, o, u) else {
             continue;
@@ -181,17 +212,31 @@ pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Sc
         if h.r_out < 0.0 || h.r_in > rh {
             continue;
         }
-        match prim {
+        spans.push(Span {
+            prim,
+            r_in: h.r_in,
+            r_out: h.r_out,
+            s: h.s,
+        });
+    }
+    judge_spans(scene, spans, p[2], k, rh)
+}
+
+/// The path along the 2-D crossings `spans` (walls first) of a ray rising from height `z0` by
+/// `k` per horizontal metre to a lamp `rh` away.
+fn judge_spans(scene: &Scene, spans: &[Span], z0: f64, k: f64, rh: f64) -> Path {
+    for sp in spans {
+        match sp.prim {
             Prim::Wall(i) => {
-                if h.r_in < rh {
-                    let z = p[2] + k * h.r_in;
-                    if scene.walls[i as usize].surface_at(h.s, z) != WallSurface::Gap {
+                if sp.r_in < rh {
+                    let z = z0 + k * sp.r_in;
+                    if scene.walls[i as usize].surface_at(sp.s, z) != WallSurface::Gap {
                         return Path::NotReached;
                     }
                 }
             }
             Prim::Part(i) => {
-                if blocks_part(scene, i, p[2], k, h.r_in, h.r_out, rh) {
+                if blocks_part(scene, i, z0, k, sp.r_in, sp.r_out, rh) {
                     return Path::Occluded;
                 }
             }
@@ -202,13 +247,8 @@ pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Sc
 
 /// Traces from `p` towards the sun: the first exterior-wall crossing below the ceiling decides
 /// reach (window or gap: reached; solid: not), objects and interior walls before it occlude.
-pub fn sun_path(scene: &Scene, p: [f64; 3], s: [f64; 3], scratch: &mut Scratch) -> Path {
-    let sh = s[0].hypot(s[1]);
-    if s[2] <= 0.0 || sh < 1e-9 {
-        return Path::NotReached;
-    }
-    let u = [s[0] / sh, s[1] / sh];
-    let k = s[2] / sh;
+pub fn sun_path(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scratch) -> Path {
+    let SunRay { u, k, .. } = *sun;
     let r_max = (scene.ceiling - p[2]) / k;
     let mut exit: Option<(f64, bool)> = None;
     let mut occluded_at = f64::INFINITY;
@@ -341,11 +381,12 @@ pub fn shade(
             }
         }
     }
-    if let Some(s) = lighting.sun_dir {
+    if let Some(sun) = &lighting.sun {
+        let s = sun.dir;
         let ns = dot(n, s);
         if ns > 0.0 {
             let e = SUN_INTENSITY * ns;
-            match sun_path(scene, origin, s, scratch) {
+            match sun_path(scene, origin, sun, scratch) {
                 Path::Lit => {
                     received += e;
                     add_spec(s, SUN_SPECULAR);

@@ -5,7 +5,9 @@ pub mod camera;
 pub mod lamp_index;
 pub mod lidar;
 pub mod lighting;
+mod num;
 pub mod scene;
+pub mod shadow_memo;
 pub mod texture;
 
 pub use camera::{View, render};

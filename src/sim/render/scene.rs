@@ -2,6 +2,8 @@
 //! range, indexed by a uniform grid, and 2-D ray traversal over it (Amanatides & Woo 1987).
 
 use super::lamp_index::LampIndex;
+use super::num::cell_index;
+use super::shadow_memo::LampMemo;
 use super::texture::MaterialR;
 use crate::sim::SimError;
 use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
@@ -164,13 +166,9 @@ pub struct Grid {
 
 impl Grid {
     pub fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
-        let ix = ((x - self.origin[0]) / CELL_M).floor();
-        let iy = ((y - self.origin[1]) / CELL_M).floor();
-        if ix < 0.0 || iy < 0.0 || ix >= self.nx as f64 || iy >= self.ny as f64 {
-            None
-        } else {
-            Some(iy as usize * self.nx + ix as usize)
-        }
+        let ix = cell_index((x - self.origin[0]) / CELL_M, self.nx)?;
+        let iy = cell_index((y - self.origin[1]) / CELL_M, self.ny)?;
+        Some(iy * self.nx + ix)
     }
 }
 
@@ -191,12 +189,14 @@ pub struct Scene {
     pub default_ceiling: u32,
 }
 
-/// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray.
+/// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray,
+/// the crossings of the current ray, and the frame's reusable lamp shadow-ray crossings.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     stamp: u32,
     seen: Vec<u32>,
     pub hits: Vec<Hit2>,
+    pub lamp_memo: LampMemo,
 }
 
 impl Scratch {

@@ -1,6 +1,7 @@
 //! Materials compiled for rendering, and their procedural patterns (tiles, paint noise,
 //! stripes, text) evaluated at surface coordinates in metres.
 
+use super::num::floor;
 use crate::sim::noise::mix64;
 use crate::sim::world::{Material, Pattern};
 
@@ -82,7 +83,7 @@ fn lattice(ix: i64, iy: i64, salt: u64) -> f32 {
 
 /// Smooth value noise in [0, 1).
 fn value_noise(x: f64, y: f64, salt: u64) -> f32 {
-    let (fx, fy) = (x.floor(), y.floor());
+    let (fx, fy) = (floor(x), floor(y));
     let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
     let (ix, iy) = (fx as i64, fy as i64);
@@ -114,17 +115,18 @@ impl MaterialR {
                 jitter,
             } => {
                 let (gu, gv) = (u / size, v / size);
-                let (fu, fv) = (gu - gu.floor(), gv - gv.floor());
+                let (iu, iv) = (floor(gu), floor(gv));
+                let (fu, fv) = (gu - iu, gv - iv);
                 let g = 0.012 / size;
                 if fu < g || fv < g || fu > 1.0 - g || fv > 1.0 - g {
                     grout
                 } else {
-                    let j = lattice(gu.floor() as i64, gv.floor() as i64, salt) * 2.0 - 1.0;
+                    let j = lattice(iu as i64, iv as i64, salt) * 2.0 - 1.0;
                     scale(self.albedo, 1.0 + jitter * j)
                 }
             }
             PatternR::Stripes { height, color2 } => {
-                if (v / height).floor() as i64 % 2 == 0 {
+                if floor(v / height) as i64 % 2 == 0 {
                     self.albedo
                 } else {
                     color2
@@ -132,8 +134,9 @@ impl MaterialR {
             }
             PatternR::Text { ink, line } => {
                 let row = v / line;
-                let in_line = row - row.floor() < 0.55;
-                let word = lattice((u / (line * 1.6)).floor() as i64, row.floor() as i64, salt);
+                let row_i = floor(row);
+                let in_line = row - row_i < 0.55;
+                let word = lattice(floor(u / (line * 1.6)) as i64, row_i as i64, salt);
                 if in_line && word > 0.35 {
                     ink
                 } else {

@@ -1,0 +1,59 @@
+//! Exact replacements for `f64::floor` that avoid a libm call on baseline x86-64 (no SSE4.1),
+//! for the per-pixel cell lookups and texture lattices.
+
+/// Largest magnitude below which an `f64` may have a fractional part worth truncating.
+const EXACT_LIMIT: f64 = 4.5e15;
+
+/// `x.floor()`, bit for bit except that −0.0 floors to +0.0.
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    if x.abs() < EXACT_LIMIT {
+        let t = x as i64 as f64;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x.floor()
+    }
+}
+
+/// The cell `floor(v)` of a coordinate in cell units, if it lies in `0..n`.
+#[inline]
+pub fn cell_index(v: f64, n: usize) -> Option<usize> {
+    (v >= 0.0 && v < n as f64).then_some(v as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_matches_the_library() {
+        for x in [
+            -3.5,
+            -3.0,
+            -2.999_999,
+            -0.25,
+            -1e-300,
+            0.0,
+            0.25,
+            1.0,
+            2.5,
+            7.999_999_9,
+            1e15,
+            -1e15,
+            1e17,
+            -1e17,
+        ] {
+            assert_eq!(floor(x), x.floor(), "{x}");
+        }
+        assert!(floor(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn cell_index_is_floor_within_bounds() {
+        assert_eq!(cell_index(2.7, 3), Some(2));
+        assert_eq!(cell_index(3.0, 3), None);
+        assert_eq!(cell_index(-0.1, 3), None);
+        assert_eq!(cell_index(0.0, 3), Some(0));
+        assert_eq!(cell_index(f64::NAN, 3), None);
+    }
+}
