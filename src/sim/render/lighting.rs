@@ -138,11 +138,6 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    if n > 0.0 { a.map(|v| v / n) } else { a }
-}
-
 /// Traces from `p` to the lamp at `l`: walls decide reach, objects occlude.
 pub fn lamp_path(scene: &Scene, p: [f64; 3], l: [f64; 3], scratch: &mut Scratch) -> Path {
     let dxy = [l[0] - p[0], l[1] - p[1]];
@@ -341,9 +336,10 @@ pub fn shade(
     let glossy = mat.specular > 0.0;
     let mut add_spec = |l: [f64; 3], strength: f64| {
         if glossy {
-            let h = normalize([l[0] + view[0], l[1] + view[1], l[2] + view[2]]);
-            let nh = dot(n, h).max(0.0);
-            spec += f64::from(mat.specular) * nh.powf(f64::from(mat.shininess)) * strength;
+            let h = [l[0] + view[0], l[1] + view[1], l[2] + view[2]];
+            let len = dot(h, h).sqrt();
+            let nh = if len > 0.0 { dot(n, h) / len } else { 0.0 }.max(0.0);
+            spec += f64::from(mat.specular) * mat.lobe(nh) * strength;
         }
     };
     if lighting.lamps_on
@@ -352,7 +348,12 @@ pub fn shade(
         for &li in &scene.grid.lamps[cell] {
             let lamp = &scene.lamps[li as usize];
             let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
+            // Cheap rejections first: `down` has the sign of d[2], and beyond this squared
+            // distance the rounded `dist` is surely past the range.
             let dist2 = dot(d, d);
+            if d[2] <= 0.0 || dist2 > lamp.range * lamp.range * (1.0 + 1e-12) {
+                continue;
+            }
             let dist = dist2.sqrt();
             if dist >= lamp.range || dist < 1e-6 {
                 continue;

@@ -10,6 +10,8 @@ use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
 
 /// Grid cell size, metres.
 const CELL_M: f64 = 1.0;
+/// Smallest reach of a lamp in the grid's lamp lists, metres: covers its ceiling panel.
+const LAMP_CELL_REACH_M: f64 = 0.5;
 
 /// A wall opening or decal rectangle in wall coordinates (s along the wall, z up).
 #[derive(Debug, Clone)]
@@ -696,9 +698,17 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
     }
     let mut lamp_cells = vec![Vec::new(); nx * ny];
     for (li, l) in lamps.iter().enumerate() {
+        // Cells wholly beyond the lamp's range (or its ceiling panel) never see it.
+        let reach = l.range.max(LAMP_CELL_REACH_M) + 1e-3;
         for iy in range(l.pos[1] - l.range, l.pos[1] + l.range, origin[1], ny) {
             for ix in range(l.pos[0] - l.range, l.pos[0] + l.range, origin[0], nx) {
-                lamp_cells[iy * nx + ix].push(li as u32);
+                let x0 = origin[0] + ix as f64 * CELL_M;
+                let y0 = origin[1] + iy as f64 * CELL_M;
+                let dx = (x0 - l.pos[0]).max(l.pos[0] - (x0 + CELL_M)).max(0.0);
+                let dy = (y0 - l.pos[1]).max(l.pos[1] - (y0 + CELL_M)).max(0.0);
+                if dx * dx + dy * dy <= reach * reach {
+                    lamp_cells[iy * nx + ix].push(li as u32);
+                }
             }
         }
     }

@@ -34,6 +34,8 @@ pub struct MaterialR {
     pub pattern: PatternR,
     pub specular: f32,
     pub shininess: f32,
+    /// `shininess` when it is a whole number, for a power by repeated squaring.
+    pub shininess_int: Option<i32>,
 }
 
 fn unit(c: [u8; 3]) -> [f32; 3] {
@@ -71,8 +73,14 @@ impl From<&Material> for MaterialR {
             pattern,
             specular: m.specular as f32,
             shininess: m.shininess as f32,
+            shininess_int: whole(m.shininess as f32),
         }
     }
+}
+
+/// `x` as an integer exponent when it is a whole number of modest size.
+fn whole(x: f32) -> Option<i32> {
+    (x.fract() == 0.0 && x.abs() <= 4096.0).then_some(x as i32)
 }
 
 /// A hash of two integer lattice coordinates to [0, 1).
@@ -101,6 +109,14 @@ fn scale(c: [f32; 3], k: f32) -> [f32; 3] {
 }
 
 impl MaterialR {
+    /// The Blinn-Phong lobe `nh^shininess` for `nh` = cos of the normal–half-vector angle.
+    pub fn lobe(&self, nh: f64) -> f64 {
+        match self.shininess_int {
+            Some(e) => nh.powi(e),
+            None => nh.powf(f64::from(self.shininess)),
+        }
+    }
+
     /// Albedo at surface coordinates (u, v) in metres; `salt` separates surfaces.
     pub fn albedo_at(&self, u: f64, v: f64, salt: u64) -> [f32; 3] {
         match self.pattern {
