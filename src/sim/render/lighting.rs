@@ -354,11 +354,16 @@ pub fn shade(
             if d[2] <= 0.0 || dist2 > lamp.range * lamp.range * (1.0 + 1e-12) {
                 continue;
             }
+            // A surface facing away from the lamp gets nothing (sign of n·d, before dividing).
+            if dot(n, d) <= 0.0 {
+                continue;
+            }
             let dist = dist2.sqrt();
             if dist >= lamp.range || dist < 1e-6 {
                 continue;
             }
-            let l = d.map(|v| v / dist);
+            let inv = 1.0 / dist;
+            let l = d.map(|v| v * inv);
             let nl = dot(n, l);
             let down = l[2];
             if nl <= 0.0 || down <= 0.0 {
