@@ -2,12 +2,16 @@
 //! range, indexed by a uniform grid, and 2-D ray traversal over it (Amanatides & Woo 1987).
 
 use super::lamp_index::LampIndex;
+use super::num::cell_index;
+use super::shadow_memo::LampMemo;
 use super::texture::MaterialR;
 use crate::sim::SimError;
 use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
 
 /// Grid cell size, metres.
 const CELL_M: f64 = 1.0;
+/// Smallest reach of a lamp in the grid's lamp lists, metres: covers its ceiling panel.
+const LAMP_CELL_REACH_M: f64 = 0.5;
 
 /// A wall opening or decal rectangle in wall coordinates (s along the wall, z up).
 #[derive(Debug, Clone)]
@@ -164,13 +168,9 @@ pub struct Grid {
 
 impl Grid {
     pub fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
-        let ix = ((x - self.origin[0]) / CELL_M).floor();
-        let iy = ((y - self.origin[1]) / CELL_M).floor();
-        if ix < 0.0 || iy < 0.0 || ix >= self.nx as f64 || iy >= self.ny as f64 {
-            None
-        } else {
-            Some(iy as usize * self.nx + ix as usize)
-        }
+        let ix = cell_index((x - self.origin[0]) / CELL_M, self.nx)?;
+        let iy = cell_index((y - self.origin[1]) / CELL_M, self.ny)?;
+        Some(iy * self.nx + ix)
     }
 }
 
@@ -191,12 +191,14 @@ pub struct Scene {
     pub default_ceiling: u32,
 }
 
-/// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray.
+/// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray,
+/// the crossings of the current ray, and the frame's reusable lamp shadow-ray crossings.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     stamp: u32,
     seen: Vec<u32>,
     pub hits: Vec<Hit2>,
+    pub lamp_memo: LampMemo,
 }
 
 impl Scratch {
@@ -696,9 +698,17 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
     }
     let mut lamp_cells = vec![Vec::new(); nx * ny];
     for (li, l) in lamps.iter().enumerate() {
+        // Cells wholly beyond the lamp's range (or its ceiling panel) never see it.
+        let reach = l.range.max(LAMP_CELL_REACH_M) + 1e-3;
         for iy in range(l.pos[1] - l.range, l.pos[1] + l.range, origin[1], ny) {
             for ix in range(l.pos[0] - l.range, l.pos[0] + l.range, origin[0], nx) {
-                lamp_cells[iy * nx + ix].push(li as u32);
+                let x0 = origin[0] + ix as f64 * CELL_M;
+                let y0 = origin[1] + iy as f64 * CELL_M;
+                let dx = (x0 - l.pos[0]).max(l.pos[0] - (x0 + CELL_M)).max(0.0);
+                let dy = (y0 - l.pos[1]).max(l.pos[1] - (y0 + CELL_M)).max(0.0);
+                if dx * dx + dy * dy <= reach * reach {
+                    lamp_cells[iy * nx + ix].push(li as u32);
+                }
             }
         }
     }

@@ -1,6 +1,7 @@
 //! Materials compiled for rendering, and their procedural patterns (tiles, paint noise,
 //! stripes, text) evaluated at surface coordinates in metres.
 
+use super::num::floor;
 use crate::sim::noise::mix64;
 use crate::sim::world::{Material, Pattern};
 
@@ -33,6 +34,8 @@ pub struct MaterialR {
     pub pattern: PatternR,
     pub specular: f32,
     pub shininess: f32,
+    /// `shininess` when it is a whole number, for a power by repeated squaring.
+    pub shininess_int: Option<i32>,
 }
 
 fn unit(c: [u8; 3]) -> [f32; 3] {
@@ -70,8 +73,14 @@ impl From<&Material> for MaterialR {
             pattern,
             specular: m.specular as f32,
             shininess: m.shininess as f32,
+            shininess_int: whole(m.shininess as f32),
         }
     }
+}
+
+/// `x` as an integer exponent when it is a whole number of modest size.
+fn whole(x: f32) -> Option<i32> {
+    (x.fract() == 0.0 && x.abs() <= 4096.0).then_some(x as i32)
 }
 
 /// A hash of two integer lattice coordinates to [0, 1).
@@ -82,7 +91,7 @@ fn lattice(ix: i64, iy: i64, salt: u64) -> f32 {
 
 /// Smooth value noise in [0, 1).
 fn value_noise(x: f64, y: f64, salt: u64) -> f32 {
-    let (fx, fy) = (x.floor(), y.floor());
+    let (fx, fy) = (floor(x), floor(y));
     let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
     let (ix, iy) = (fx as i64, fy as i64);
@@ -100,6 +109,14 @@ fn scale(c: [f32; 3], k: f32) -> [f32; 3] {
 }
 
 impl MaterialR {
+    /// The Blinn-Phong lobe `nh^shininess` for `nh` = cos of the normal–half-vector angle.
+    pub fn lobe(&self, nh: f64) -> f64 {
+        match self.shininess_int {
+            Some(e) => nh.powi(e),
+            None => nh.powf(f64::from(self.shininess)),
+        }
+    }
+
     /// Albedo at surface coordinates (u, v) in metres; `salt` separates surfaces.
     pub fn albedo_at(&self, u: f64, v: f64, salt: u64) -> [f32; 3] {
         match self.pattern {
@@ -114,17 +131,18 @@ impl MaterialR {
                 jitter,
             } => {
                 let (gu, gv) = (u / size, v / size);
-                let (fu, fv) = (gu - gu.floor(), gv - gv.floor());
+                let (iu, iv) = (floor(gu), floor(gv));
+                let (fu, fv) = (gu - iu, gv - iv);
                 let g = 0.012 / size;
                 if fu < g || fv < g || fu > 1.0 - g || fv > 1.0 - g {
                     grout
                 } else {
-                    let j = lattice(gu.floor() as i64, gv.floor() as i64, salt) * 2.0 - 1.0;
+                    let j = lattice(iu as i64, iv as i64, salt) * 2.0 - 1.0;
                     scale(self.albedo, 1.0 + jitter * j)
                 }
             }
             PatternR::Stripes { height, color2 } => {
-                if (v / height).floor() as i64 % 2 == 0 {
+                if floor(v / height) as i64 % 2 == 0 {
                     self.albedo
                 } else {
                     color2
@@ -132,8 +150,9 @@ impl MaterialR {
             }
             PatternR::Text { ink, line } => {
                 let row = v / line;
-                let in_line = row - row.floor() < 0.55;
-                let word = lattice((u / (line * 1.6)).floor() as i64, row.floor() as i64, salt);
+                let row_i = floor(row);
+                let in_line = row - row_i < 0.55;
+                let word = lattice(floor(u / (line * 1.6)) as i64, row_i as i64, salt);
                 if in_line && word > 0.35 {
                     ink
                 } else {
