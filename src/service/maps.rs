@@ -25,7 +25,7 @@ pub fn keyframe_record(k: &Keyframe) -> KeyframeRecord {
         pose: k.pose,
         sensor_mount: k.sensor_mount,
         scan: k.scan.clone(),
-        signature: Vec::new(),
+        signature: k.signature.clone(),
     }
 }
 
@@ -77,7 +77,7 @@ pub fn reference_map(stored: StoredReferenceMap) -> Result<ReferenceMap, ApiErro
             pose: k.pose,
             scan: k.scan,
             sensor_mount: k.sensor_mount,
-            signature: None,
+            signature: k.signature,
         })
         .collect();
     Ok(ReferenceMap {
@@ -149,4 +149,66 @@ pub fn render(map: &OccupancyMap, format: Option<&str>) -> Result<Response, ApiE
             ));
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Resolution, Scenario, ScenarioKind, SimOptions};
+    use crate::slam::SessionConfig;
+    use crate::store::Durability;
+
+    /// The engine's keyframes as (id, signature bits) for a bit-exact comparison.
+    fn signature_bits(keyframes: &[Keyframe]) -> Vec<(usize, Option<Vec<u32>>)> {
+        keyframes
+            .iter()
+            .map(|k| {
+                let bits = k
+                    .signature
+                    .as_ref()
+                    .map(|s| s.values().iter().map(|v| v.to_bits()).collect());
+                (k.id, bits)
+            })
+            .collect()
+    }
+
+    #[tokio::test]
+    async fn a_saved_map_loads_back_with_bit_identical_keyframe_signatures() {
+        let opts = SimOptions {
+            frames: Some(12),
+            rate_hz: 1.0,
+            resolution: Resolution {
+                width: 80,
+                height: 60,
+            },
+            ..SimOptions::default()
+        };
+        let run = Scenario::new(ScenarioKind::Static, &opts).unwrap();
+        let mut session = Session::new(SessionConfig {
+            sensors: run.sensor_config(),
+            ..SessionConfig::default()
+        })
+        .unwrap();
+        for f in run.frames() {
+            session.process(f.unwrap().frame).unwrap();
+        }
+        let engine = session.export_reference_map();
+        assert!(engine.keyframes.len() >= 2, "{}", engine.keyframes.len());
+        assert!(engine.keyframes.iter().all(|k| k.signature.is_some()));
+
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("m.db"), Durability::Normal)
+            .await
+            .unwrap();
+        let saved = save_session_map(&store, SessionId::new_random(), session, "m".into())
+            .await
+            .unwrap();
+        let loaded = reference_map(store.map(saved.id).await.unwrap().unwrap()).unwrap();
+        assert_eq!(
+            signature_bits(&loaded.keyframes),
+            signature_bits(&engine.keyframes)
+        );
+        assert_eq!(loaded.keyframes, engine.keyframes);
+        assert_eq!(loaded.map, engine.map);
+    }
 }

@@ -3,6 +3,7 @@
 
 use super::StoreError;
 use crate::sensors::Scan;
+use crate::vision::Signature;
 use flate2::Compression;
 use flate2::read::ZlibDecoder;
 use flate2::write::ZlibEncoder;
@@ -11,8 +12,12 @@ use std::io::{Read, Write};
 /// Version of the scan encoding: angle_min f64, increment f64, range_min f32, range_max f32,
 /// n u32, then n ranges as f32 (NaN = no return).
 pub const SCAN_V1: u8 = 1;
-/// Version of the signature encoding: n u32, then n f32.
+/// First signature encoding: n u32, then n f32 without the shape. Servers before v2 only
+/// ever wrote it empty, so a v1 blob reads as "no signature" and a non-empty one is refused.
 pub const SIGNATURE_V1: u8 = 1;
+/// Signature encoding v2: the version byte alone for "no signature", else followed by the
+/// signature's own encoding ([`Signature::to_bytes`]: its version, bands, coeffs, f32 values).
+pub const SIGNATURE_V2: u8 = 2;
 /// Version of a grid chunk: zlib-compressed i8 cells, row-major.
 pub const GRID_CHUNK_V1: u8 = 1;
 
@@ -54,27 +59,41 @@ pub fn decode_scan(blob: &[u8]) -> Result<Scan, StoreError> {
     })
 }
 
-/// Encodes a place-recognition signature.
-pub fn encode_signature(values: &[f32]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(5 + 4 * values.len());
-    out.push(SIGNATURE_V1);
-    out.extend_from_slice(&(values.len() as u32).to_le_bytes());
-    for v in values {
-        out.extend_from_slice(&v.to_le_bytes());
+/// Encodes a keyframe's place-recognition signature, or its absence, as v2.
+pub fn encode_signature(signature: Option<&Signature>) -> Vec<u8> {
+    let mut out = vec![SIGNATURE_V2];
+    if let Some(sig) = signature {
+        out.extend_from_slice(&sig.to_bytes());
     }
     out
 }
 
-/// Decodes a signature written by [`encode_signature`].
-pub fn decode_signature(blob: &[u8]) -> Result<Vec<f32>, StoreError> {
-    let mut r = Reader::new("signature", blob, SIGNATURE_V1)?;
-    let n = r.u32()? as usize;
-    let mut out = Vec::with_capacity(n.min(blob.len() / 4));
-    for _ in 0..n {
-        out.push(r.f32()?);
+/// Decodes a signature written by [`encode_signature`] (v2) or by an older server (v1, empty).
+pub fn decode_signature(blob: &[u8]) -> Result<Option<Signature>, StoreError> {
+    match blob.split_first() {
+        Some((&SIGNATURE_V2, [])) => Ok(None),
+        Some((&SIGNATURE_V2, body)) => Signature::from_bytes(body)
+            .map(Some)
+            .map_err(|e| StoreError::corrupt("signature", e.to_string())),
+        Some((&SIGNATURE_V1, _)) => {
+            let mut r = Reader::new("signature", blob, SIGNATURE_V1)?;
+            let n = r.u32()?;
+            r.finish()?;
+            if n == 0 {
+                Ok(None)
+            } else {
+                Err(StoreError::corrupt(
+                    "signature",
+                    format!("a v1 signature of {n} values has no shape"),
+                ))
+            }
+        }
+        Some((v, _)) => Err(StoreError::corrupt(
+            "signature",
+            format!("unknown encoding version {v}"),
+        )),
+        None => Err(StoreError::corrupt("signature", "empty blob")),
     }
-    r.finish()?;
-    Ok(out)
 }
 
 /// Compresses one chunk of grid cells.
@@ -163,6 +182,7 @@ impl<'a> Reader<'a> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_support::signature;
     use super::*;
 
     #[test]
@@ -174,19 +194,31 @@ mod tests {
     }
 
     #[test]
-    fn signature_round_trips_and_rejects_truncation_and_unknown_versions() {
-        let sig = vec![0.5, -1.25, 3.0e6];
-        let blob = encode_signature(&sig);
-        assert_eq!(decode_signature(&blob).unwrap(), sig);
+    fn signatures_round_trip_bit_identically_and_absence_too() {
+        let sig = signature(1);
+        assert!(!sig.is_blank());
+        let blob = encode_signature(Some(&sig));
+        assert_eq!(blob[0], SIGNATURE_V2);
+        let back = decode_signature(&blob).unwrap().unwrap();
+        let bits = |s: &Signature| s.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!((back.bands(), back.coeffs()), (sig.bands(), sig.coeffs()));
+        assert_eq!(bits(&back), bits(&sig));
+        assert_eq!(decode_signature(&encode_signature(None)).unwrap(), None);
+    }
+
+    #[test]
+    fn signatures_refuse_truncation_unknown_versions_and_shapeless_v1() {
+        let blob = encode_signature(Some(&signature(2)));
         assert!(decode_signature(&blob[..blob.len() - 1]).is_err());
-        let mut v2 = blob.clone();
-        v2[0] = 2;
-        assert!(
-            decode_signature(&v2)
-                .unwrap_err()
-                .to_string()
-                .contains("version 2")
-        );
+        let mut v3 = blob.clone();
+        v3[0] = 3;
+        let err = decode_signature(&v3).unwrap_err().to_string();
+        assert!(err.contains("version 3"), "{err}");
+        assert!(decode_signature(&[]).is_err());
+        // What servers before v2 wrote for every keyframe: v1, zero values.
+        assert_eq!(decode_signature(&[SIGNATURE_V1, 0, 0, 0, 0]).unwrap(), None);
+        let v1_values = [SIGNATURE_V1, 1, 0, 0, 0, 0, 0, 128, 63];
+        assert!(decode_signature(&v1_values).is_err());
     }
 
     #[test]

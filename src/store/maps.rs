@@ -193,7 +193,7 @@ fn summary_from_row(r: &SqliteRow) -> Result<MapSummary, StoreError> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::temp_store;
+    use super::super::test_support::{signature, temp_store};
     use super::super::{KeyframeRecord, SessionId};
     use super::*;
     use crate::sensors::Scan;
@@ -219,7 +219,7 @@ mod tests {
                     pose: Pose2::new(f64::from(i), 0.0, 0.1),
                     sensor_mount: Pose2::identity(),
                     scan: Scan::new(0.0, 0.2, 0.1, 0.1, 5.0, &[1.0, 2.0, 3.0]).unwrap(),
-                    signature: vec![f32::from(i as u8); 8],
+                    signature: (i != 1).then(|| signature(i)),
                 })
                 .collect(),
             metadata_json: r#"{"frames":10}"#.into(),
@@ -236,6 +236,17 @@ mod tests {
         let back = store.map(map.id).await.unwrap().unwrap();
         assert_eq!(back.grid, map.grid);
         assert_eq!(back.keyframes, map.keyframes);
+        let bits = |ks: &[KeyframeRecord]| -> Vec<Option<Vec<u32>>> {
+            ks.iter()
+                .map(|k| {
+                    k.signature
+                        .as_ref()
+                        .map(|s| s.values().iter().map(|v| v.to_bits()).collect())
+                })
+                .collect()
+        };
+        assert_eq!(bits(&back.keyframes), bits(&map.keyframes));
+        assert!(back.keyframes[1].signature.is_none());
         assert_eq!(back.summary, summary);
         assert_eq!(store.maps().await.unwrap(), vec![summary]);
         assert!(store.delete_map(map.id).await.unwrap());

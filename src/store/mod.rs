@@ -108,6 +108,15 @@ fn to_u32(v: i64) -> u32 {
 pub(crate) mod test_support {
     use super::*;
 
+    /// A real signature: the Fourier magnitudes of an image patterned by `k`.
+    pub fn signature(k: u32) -> crate::vision::Signature {
+        let img = crate::sensors::RgbImage::from_fn(64, 48, |x, y| {
+            let v = |a: u32, m: u32| ((a * (k + 7)) % m) as u8;
+            image::Rgb([v(x, 251), v(y * 13, 241), v(x * y, 239)])
+        });
+        crate::vision::Signature::from_image(&img, &crate::vision::SignatureConfig::default())
+    }
+
     pub async fn temp_store() -> (tempfile::TempDir, Store) {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(&dir.path().join("t.db"), Durability::Normal)

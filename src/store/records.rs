@@ -2,6 +2,7 @@
 
 use crate::geometry::Pose2;
 use crate::sensors::Scan;
+use crate::vision::Signature;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -152,8 +153,8 @@ pub struct KeyframeRecord {
     /// Pose of the scan's sensor in the base frame.
     pub sensor_mount: Pose2,
     pub scan: Scan,
-    /// Place-recognition signature (empty when the engine keeps none).
-    pub signature: Vec<f32>,
+    /// Fourier signature of the keyframe's camera image (none without a camera image).
+    pub signature: Option<Signature>,
 }
 
 /// An occupancy grid in ROS convention: -1 unknown, 0..=100 occupied percent, row-major from

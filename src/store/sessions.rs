@@ -294,7 +294,7 @@ pub(super) async fn insert_keyframe(
         .bind(k.sensor_mount.y)
         .bind(k.sensor_mount.theta)
         .bind(encode_scan(&k.scan))
-        .bind(encode_signature(&k.signature))
+        .bind(encode_signature(k.signature.as_ref()))
         .execute(&mut **tx)
         .await?;
     Ok(())
@@ -359,7 +359,7 @@ mod tests {
                     pose: Pose2::identity(),
                     sensor_mount: Pose2::new(0.1, 0.0, 0.0),
                     scan: Scan::new(0.0, 0.2, 0.1, 0.1, 5.0, &[1.0, 2.0, 9.0]).unwrap(),
-                    signature: vec![1.0, 2.0],
+                    signature: None,
                 }]
             } else {
                 vec![]
