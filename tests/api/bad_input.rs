@@ -153,15 +153,10 @@ async fn an_unknown_session_is_a_404_everywhere() {
         format!("/v1/sessions/{ghost}/pose"),
         "/v1/sessions/not-a-uuid/events".to_owned(),
     ] {
-        let resp = app.client.get(app.url(&path)).send().await.unwrap();
+        let resp = app.get(&path).await;
         assert_problem(resp, 404, "session-not-found", None).await;
     }
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/sessions/{ghost}")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.delete(&format!("/v1/sessions/{ghost}")).await;
     assert_problem(resp, 404, "session-not-found", None).await;
     assert_unchanged(&app, &id, &traj, &pose).await;
 }

@@ -1,12 +1,22 @@
-//! Nothing acknowledged is lost: the real `dikslam serve` is SIGKILLed while frames are being
-//! posted, restarted on the same database, and every acknowledged pose is there, unchanged.
+//! Nothing committed is lost: the real `dikslam serve` maps simulator frames, saves a reference
+//! map (keyframes with their signatures), keeps taking frames and is SIGKILLed while one is in
+//! flight; restarted on the same database, it still has the map, bit for bit, and every
+//! acknowledged pose.
 
-use crate::helpers::*;
-use serde_json::{Value, json};
+use crate::sim_frames::{SimPost, render, sim_options};
+use dikslam::service::client::Client;
+use dikslam::service::{FrameAck, MapInfo, PoseEntry};
+use dikslam::sim::{Scenario, ScenarioKind};
+use dikslam::store::{Durability, MapId, Store, StoredReferenceMap};
+use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
+
+/// Frames posted before the map is saved, and acknowledged ones after it before the kill.
+const BEFORE_SAVE: usize = 14;
+const AFTER_SAVE: usize = 6;
 
 /// Starts `dikslam serve` on a free port; returns the process and its base URL.
 fn start_server(db: &Path) -> (Child, String) {
@@ -30,112 +40,142 @@ fn start_server(db: &Path) -> (Child, String) {
     (child, url)
 }
 
-async fn post(client: &reqwest::Client, base: &str, id: &str, i: u32) -> Option<Value> {
-    let form = frame_form(
-        &meta(f64::from(i) * 0.1, f64::from(i) * 0.05),
-        Some(rgb_png(80, 60)),
-        Some(depth_png16(80, 60)),
-    );
-    let resp = client
-        .post(format!("{base}/v1/sessions/{id}/frames"))
-        .multipart(form)
-        .send()
-        .await
-        .ok()?;
-    if resp.status() != 200 {
-        return None;
+/// The stored reference map, read straight from the database file.
+async fn stored_map(db: &Path, id: &str) -> StoredReferenceMap {
+    let store = Store::open(db, Durability::Normal).await.unwrap();
+    let map = store.map(id.parse::<MapId>().unwrap()).await.unwrap();
+    store.close().await;
+    map.unwrap_or_else(|| panic!("map {id} is not in the database"))
+}
+
+/// Every keyframe's signature as raw bits, so "intact" means bit-identical.
+fn signature_bits(map: &StoredReferenceMap) -> Vec<Vec<u32>> {
+    map.keyframes
+        .iter()
+        .map(|k| {
+            let sig = k
+                .signature
+                .as_ref()
+                .expect("a keyframe without its signature");
+            sig.values().iter().map(|v| v.to_bits()).collect()
+        })
+        .collect()
+}
+
+/// The trajectory entry an acknowledgement promises.
+fn pose_entry(ack: FrameAck) -> PoseEntry {
+    PoseEntry {
+        seq: ack.seq,
+        stamp: ack.stamp,
+        pose: ack.pose,
+        camera_pose: ack.camera_pose,
+        status: ack.status,
     }
-    resp.json().await.ok()
+}
+
+/// Posts `frames` one after the other from a task, sending each acknowledgement on.
+fn keep_posting(
+    client: Client,
+    id: String,
+    frames: Vec<SimPost>,
+) -> (
+    tokio::task::JoinHandle<()>,
+    tokio::sync::mpsc::UnboundedReceiver<PoseEntry>,
+) {
+    let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+    let task = tokio::spawn(async move {
+        for f in &frames {
+            let Ok(ack) = client.post_frame(&id, &f.frame).await else {
+                return;
+            };
+            let entry = pose_entry(ack);
+            if tx.send(entry).is_err() {
+                return;
+            }
+        }
+    });
+    (task, rx)
 }
 
 #[tokio::test]
-async fn a_killed_server_keeps_every_acknowledged_pose() {
+async fn a_killed_server_keeps_the_saved_map_and_every_acknowledged_pose() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("crash.db");
+    let run = Scenario::new(
+        ScenarioKind::Static,
+        &sim_options(3, BEFORE_SAVE + AFTER_SAVE + 10),
+    )
+    .unwrap();
+    let mut frames = render(&run, 0).await;
+    let later = frames.split_off(BEFORE_SAVE);
     let (mut child, base) = start_server(&db);
-    let client = reqwest::Client::new();
-    let created: Value = client
-        .post(format!("{base}/v1/sessions"))
-        .json(&json!({"name": "crash", "config": small_camera_config()}))
-        .send()
+    let client = Client::new(base.clone());
+    let id = client
+        .create_session(&json!({"name": "crash", "config": {"sensors": run.sensor_config()}}))
         .await
         .unwrap()
-        .json()
+        .id;
+
+    let mut acked: BTreeMap<u64, PoseEntry> = BTreeMap::new();
+    for f in &frames {
+        let ack = client.post_frame(&id, &f.frame).await.unwrap();
+        let entry = pose_entry(ack);
+        acked.insert(entry.seq, entry);
+    }
+    let map: MapInfo = client.save_map(&id, "before-the-crash").await.unwrap();
+    assert!(map.keyframe_count >= 3, "{map:?}");
+    let pgm = client
+        .get_bytes(&format!("/v1/maps/{}/image?format=pgm", map.id))
         .await
         .unwrap();
-    let id = created["id"].as_str().unwrap().to_owned();
+    let saved = stored_map(&db, &map.id).await;
+    assert_eq!(saved.keyframes.len() as u64, map.keyframe_count);
 
-    let mut acked: BTreeMap<u64, Value> = BTreeMap::new();
-    for i in 0..10 {
-        let ack = post(&client, &base, &id, i).await.unwrap();
-        acked.insert(ack["seq"].as_u64().unwrap(), ack["pose"].clone());
-    }
-    // Keep posting from four clients at once and kill the server in the middle of it.
-    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
-    let mut posters = Vec::new();
-    for k in 0..4u32 {
-        let (client, base, id, tx) = (client.clone(), base.clone(), id.clone(), tx.clone());
-        posters.push(tokio::spawn(async move {
-            for i in 0..1000u32 {
-                match post(&client, &base, &id, 10 + i * 4 + k).await {
-                    Some(ack) => {
-                        let _ = tx.send(ack);
-                    }
-                    None if i > 0 => {}
-                    None => {}
-                }
-            }
-        }));
-    }
-    drop(tx);
-    let mut during = 0;
-    while during < 20 {
-        let ack = rx.recv().await.unwrap();
-        acked.insert(ack["seq"].as_u64().unwrap(), ack["pose"].clone());
-        during += 1;
+    // Frames keep coming; the server dies after a few more answers, with the next in flight.
+    let (poster, mut rx) = keep_posting(client.clone(), id.clone(), later);
+    for _ in 0..AFTER_SAVE {
+        let entry = rx.recv().await.unwrap();
+        acked.insert(entry.seq, entry);
     }
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
-    for p in posters {
-        p.abort();
-    }
-    while let Ok(ack) = rx.try_recv() {
-        acked.insert(ack["seq"].as_u64().unwrap(), ack["pose"].clone());
+    poster.abort();
+    while let Ok(entry) = rx.try_recv() {
+        acked.insert(entry.seq, entry);
     }
 
     let (mut child, base) = start_server(&db);
-    let traj: Value = client
-        .get(format!("{base}/v1/sessions/{id}/trajectory"))
-        .send()
+    let client = Client::new(base);
+    let stored: BTreeMap<u64, PoseEntry> = client
+        .trajectory(&id)
         .await
         .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let stored: BTreeMap<u64, Value> = traj
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (p["seq"].as_u64().unwrap(), p["pose"].clone()))
+        .into_iter()
+        .map(|p| (p.seq, p))
         .collect();
-    for (seq, pose) in &acked {
+    for (seq, entry) in &acked {
         assert_eq!(
             stored.get(seq),
-            Some(pose),
+            Some(entry),
             "acknowledged frame {seq} lost or changed"
         );
     }
     // Stored sequence numbers have no holes: a batch is committed whole or not at all.
     assert!(stored.keys().copied().eq(0..stored.len() as u64));
-    let info: Value = client
-        .get(format!("{base}/v1/sessions/{id}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
+    let info: serde_json::Value = client.get(&format!("/v1/sessions/{id}")).await.unwrap();
+    assert_eq!(info["state"], "interrupted");
+
+    // The saved map: same metadata, same grid, same keyframes with bit-identical signatures.
+    let after: MapInfo = client.get(&format!("/v1/maps/{}", map.id)).await.unwrap();
+    assert_eq!(after, map);
+    let pgm_after = client
+        .get_bytes(&format!("/v1/maps/{}/image?format=pgm", map.id))
         .await
         .unwrap();
-    assert_eq!(info["state"], "interrupted");
+    assert_eq!(pgm_after, pgm, "the stored grid changed");
     child.kill().unwrap();
     child.wait().unwrap();
+    let reloaded = stored_map(&db, &map.id).await;
+    assert_eq!(reloaded, saved);
+    assert_eq!(signature_bits(&reloaded), signature_bits(&saved));
 }

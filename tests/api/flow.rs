@@ -34,14 +34,8 @@ async fn a_session_takes_frames_reports_its_trajectory_and_closes() {
     assert_eq!(traj.as_array().unwrap().len(), 3);
     assert_eq!(traj[2]["seq"], 2);
     let tum = app
-        .client
-        .get(app.url(&format!("/v1/sessions/{id}/trajectory?format=tum")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+        .get_text(&format!("/v1/sessions/{id}/trajectory?format=tum"))
+        .await;
     let lines: Vec<&str> = tum.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(lines.len(), 3);
     assert_eq!(lines[0].split_whitespace().count(), 8);
@@ -52,12 +46,7 @@ async fn a_session_takes_frames_reports_its_trajectory_and_closes() {
     );
     assert_eq!(info["state"], "open");
 
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/sessions/{id}")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.delete(&format!("/v1/sessions/{id}")).await;
     assert_eq!(resp.status(), 200);
     let closed: Value = resp.json().await.unwrap();
     assert_eq!(closed["session"]["state"], "closed");
@@ -106,15 +95,7 @@ async fn health_readiness_metrics_and_the_api_page_answer() {
     assert_eq!((status.as_u16(), &health["status"]), (200, &json!("ok")));
     let (status, ready) = app.get_json("/readyz").await;
     assert_eq!((status.as_u16(), &ready["status"]), (200, &json!("ready")));
-    let metrics = app
-        .client
-        .get(app.url("/metrics"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let metrics = app.get_text("/metrics").await;
     for name in [
         "dikslam_frames_total",
         "dikslam_frame_latency_seconds_bucket",
@@ -123,7 +104,7 @@ async fn health_readiness_metrics_and_the_api_page_answer() {
     ] {
         assert!(metrics.contains(name), "{name} missing from /metrics");
     }
-    let page = app.client.get(app.url("/docs/")).send().await.unwrap();
+    let page = app.get("/docs/").await;
     assert_eq!(page.status(), 200);
     assert!(page.text().await.unwrap().contains("swagger"));
 }

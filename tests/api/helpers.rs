@@ -163,8 +163,21 @@ impl TestApp {
         resp.json().await.unwrap()
     }
 
+    pub async fn get(&self, path: &str) -> Response {
+        self.client.get(self.url(path)).send().await.unwrap()
+    }
+
+    pub async fn delete(&self, path: &str) -> Response {
+        self.client.delete(self.url(path)).send().await.unwrap()
+    }
+
+    /// The body of a read as text, whatever its status.
+    pub async fn get_text(&self, path: &str) -> String {
+        self.get(path).await.text().await.unwrap()
+    }
+
     pub async fn get_json(&self, path: &str) -> (StatusCode, Value) {
-        let resp = self.client.get(self.url(path)).send().await.unwrap();
+        let resp = self.get(path).await;
         let status = resp.status();
         (status, resp.json().await.unwrap_or(Value::Null))
     }

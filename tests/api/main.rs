@@ -9,3 +9,5 @@ mod flow;
 mod helpers;
 mod openapi;
 mod plan;
+mod relocalise;
+mod sim_frames;

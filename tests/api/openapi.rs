@@ -6,15 +6,7 @@ use crate::helpers::*;
 #[tokio::test]
 async fn the_served_document_matches_openapi_yaml() {
     let app = spawn_app().await;
-    let served: utoipa::openapi::OpenApi = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let served: utoipa::openapi::OpenApi = app.get("/openapi.json").await.json().await.unwrap();
     let served_yaml = served.to_yaml().unwrap();
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openapi/openapi.yaml");
     if std::env::var_os("DIKSLAM_BLESS_OPENAPI").is_some() {

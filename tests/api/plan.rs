@@ -125,15 +125,7 @@ impl TestApp {
     }
 
     async fn live_map(&self, id: &str) -> OccupancyMap {
-        let text = self
-            .client
-            .get(self.url(&format!("/v1/sessions/{id}/map")))
-            .send()
-            .await
-            .unwrap()
-            .text()
-            .await
-            .unwrap();
+        let text = self.get_text(&format!("/v1/sessions/{id}/map")).await;
         OccupancyMap::from_json(&text).unwrap()
     }
 
@@ -180,12 +172,7 @@ fn assert_matches_astar(plan: &Value, map: &OccupancyMap, radius_m: f64) {
 async fn a_plan_on_the_built_map_follows_new_obstacles_and_the_stream_carries_it() {
     let app = spawn_app().await;
     let id = app.mapped(&room()).await;
-    let resp = app
-        .client
-        .get(app.url(&format!("/v1/sessions/{id}/plan")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.get(&format!("/v1/sessions/{id}/plan")).await;
     assert_problem(resp, 404, "no-plan", None).await;
 
     let resp = app
@@ -274,19 +261,9 @@ async fn a_plan_on_the_built_map_follows_new_obstacles_and_the_stream_carries_it
     );
     assert_eq!(versions[0], 2);
 
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/sessions/{id}/plan")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.delete(&format!("/v1/sessions/{id}/plan")).await;
     assert_eq!(resp.status(), 204);
-    let resp = app
-        .client
-        .get(app.url(&format!("/v1/sessions/{id}/plan")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.get(&format!("/v1/sessions/{id}/plan")).await;
     assert_problem(resp, 404, "no-plan", None).await;
 }
 
@@ -372,12 +349,7 @@ async fn bad_plan_requests_are_refused_with_their_field() {
         .post_plan(unknown, r#"{"goal": {"x": 1, "y": 0}}"#)
         .await;
     assert_problem(resp, 404, "session-not-found", None).await;
-    let resp = app
-        .client
-        .get(app.url(&format!("/v1/sessions/{unknown}/plan")))
-        .send()
-        .await
-        .unwrap();
+    let resp = app.get(&format!("/v1/sessions/{unknown}/plan")).await;
     assert_problem(resp, 404, "session-not-found", None).await;
 
     // A session that has seen no scan has no map to plan on.
