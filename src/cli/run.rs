@@ -6,13 +6,13 @@ use anyhow::{Context, bail};
 use clap::Args;
 use dikslam::datasets::{self, Format};
 use dikslam::eval::{
-    Alignment, AteOptions, EngineFrame, KidnapCriteria, PlanarPoint, RpeOptions, Trajectory, ate,
-    rpe, score_changes, score_kidnaps,
+    Alignment, AteOptions, KidnapCriteria, PlanarPoint, RpeOptions, ScenarioRun,
+    ScenarioTruthPoints, Trajectory, ate, rpe, score_scenario,
 };
 use dikslam::geometry::Pose2;
 use dikslam::sensors::Frame;
 use dikslam::sim::ScenarioTruth;
-use dikslam::slam::{ChangeRegion, Event, Session, SessionConfig, TrackingStatus};
+use dikslam::slam::{ChangeRegion, Event, Session, SessionConfig};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -59,58 +59,47 @@ fn restrict(mut frame: Frame, sensors: &str) -> Frame {
     frame
 }
 
-/// The engine's view of one frame, kept for scoring against the truth.
-struct FrameRecord {
-    stamp: f64,
-    kidnap_flag: bool,
-}
-
 /// Kidnap and change scores against a simulator's truth (§14.5), as `report.json` states them.
 fn score_truth(
     truth: &ScenarioTruth,
     base_truth: &Trajectory,
     base_est: &Trajectory,
-    records: &[FrameRecord],
+    frames: &[(f64, bool)],
     changes: &[ChangeRegion],
 ) -> anyhow::Result<(Value, Value)> {
-    // Aligned (SE(3), as the ATE) truth and estimate, per frame by stamp.
-    let a = ate(
-        base_truth,
-        base_est,
-        &AteOptions {
-            alignment: Alignment::Se3,
-            ..AteOptions::default()
+    let detected: Vec<PlanarPoint> = changes
+        .iter()
+        .map(|c| PlanarPoint {
+            x: c.centroid_x_m,
+            y: c.centroid_y_m,
+        })
+        .collect();
+    let kidnap_frames: Vec<usize> = truth.kidnaps.iter().map(|k| k.frame_index).collect();
+    let changed_objects: Vec<PlanarPoint> = truth
+        .object_changes
+        .iter()
+        .map(|c| PlanarPoint {
+            x: c.footprint.center[0],
+            y: c.footprint.center[1],
+        })
+        .collect();
+    let s = score_scenario(
+        &ScenarioRun {
+            base_truth,
+            base_estimate: base_est,
+            frames,
+            detected_changes: &detected,
+        },
+        &ScenarioTruthPoints {
+            kidnap_frames: &kidnap_frames,
+            changed_objects: &changed_objects,
+        },
+        &KidnapCriteria {
+            detect_within_frames: 5,
+            ..KidnapCriteria::default()
         },
     )?;
-    let planar = |p: &dikslam::geometry::Pose3| {
-        let t = p.translation.vector;
-        let (_, _, yaw) = p.rotation.euler_angles();
-        Pose2::new(t.x, t.y, yaw)
-    };
-    let by_stamp: BTreeMap<u64, (Pose2, Pose2)> = a
-        .aligned
-        .gt
-        .iter()
-        .zip(&a.aligned.est)
-        .map(|(g, e)| (e.stamp.to_bits(), (planar(&g.pose), planar(&e.pose))))
-        .collect();
-    let (mut gt, mut engine) = (Vec::new(), Vec::new());
-    for r in records {
-        let Some((g, e)) = by_stamp.get(&r.stamp.to_bits()) else {
-            bail!("no truth for the frame at {}", r.stamp);
-        };
-        gt.push(*g);
-        engine.push(EngineFrame {
-            kidnap_flag: r.kidnap_flag,
-            pose: *e,
-        });
-    }
-    let frames: Vec<usize> = truth.kidnaps.iter().map(|k| k.frame_index).collect();
-    let criteria = KidnapCriteria {
-        detect_within_frames: 5,
-        ..KidnapCriteria::default()
-    };
-    let k = score_kidnaps(&frames, &gt, &engine, &criteria)?;
+    let k = &s.kidnaps;
     let kidnaps = json!({
         "events": k.kidnaps,
         "detected": k.detected_in_time,
@@ -120,28 +109,10 @@ fn score_truth(
         "false_alarms": k.false_alarms,
         "criteria": k.criteria,
     });
-    // Changes are compared in the truth's frame: move the detected centroids by the alignment.
-    let to_truth = |x: f64, y: f64| {
-        let t = &a.transform;
-        let p = t.rotation * nalgebra::Vector3::new(x, y, 0.0) * t.scale + t.translation;
-        PlanarPoint { x: p.x, y: p.y }
-    };
-    let detected: Vec<PlanarPoint> = changes
-        .iter()
-        .map(|c| to_truth(c.centroid_x_m, c.centroid_y_m))
-        .collect();
-    let true_changes: Vec<PlanarPoint> = truth
-        .object_changes
-        .iter()
-        .map(|c| PlanarPoint {
-            x: c.footprint.center[0],
-            y: c.footprint.center[1],
-        })
-        .collect();
-    let c = score_changes(&detected, &true_changes, 0.3);
+    let c = &s.changes;
     let changes = json!({
-        "truth": true_changes.len(),
-        "detected": detected.len(),
+        "truth": c.ground_truth,
+        "detected": c.detected,
         "true_positive": c.true_positives,
         "false_positive": c.false_positives,
         "rate": c.detection_rate_percent.map(|r| r / 100.0),
@@ -226,14 +197,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         first_stamp.get_or_insert(frame.stamp);
         last_stamp = frame.stamp;
         let result = session.process(frame)?;
-        records.push(FrameRecord {
-            stamp: result.stamp,
-            kidnap_flag: result.status == TrackingStatus::Kidnapped
-                || result
-                    .events
-                    .iter()
-                    .any(|e| matches!(e, Event::KidnapDetected { .. })),
-        });
+        records.push((result.stamp, result.flags_kidnap()));
         for t in &result.timings {
             timings.entry(t.stage.clone()).or_default().push(t.ms);
         }

@@ -12,6 +12,7 @@ mod plot;
 mod relation;
 mod retrieval;
 mod rpe;
+mod scenario;
 mod stats;
 mod trajectory;
 
@@ -30,5 +31,6 @@ pub use retrieval::RecallAtK;
 pub use rpe::{
     DeltaUnit, PairSelection, RpeOptions, RpeResult, evo_pairs, rpe, rpe_all_deltas_mean,
 };
+pub use scenario::{ScenarioRun, ScenarioScore, ScenarioTruthPoints, score_scenario};
 pub use stats::ErrorStats;
 pub use trajectory::{MalformedLines, TimedPose, Trajectory, TrajectoryError};

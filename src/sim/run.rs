@@ -25,7 +25,7 @@ pub struct SimFrame {
     pub base_truth: Pose2,
     /// True camera pose (camera-to-world, optical frame).
     pub camera_truth: Pose3,
-    /// 255 where a key light is blocked (see `render::lighting`).
+    /// 255 where a key light is blocked (see `render::lighting`); 0×0 without the camera.
     pub shadow_mask: GrayImage,
     /// 255 where the specular term exceeds the highlight threshold.
     pub highlight_mask: GrayImage,
@@ -241,24 +241,34 @@ impl SimFrames<'_> {
         }
     }
 
-    fn render_frame(&mut self, i: usize) -> Result<SimFrame, SimError> {
-        self.advance_odometry(i);
+    /// The frame's random stream for one sensor (`salt`), so that a run without the camera
+    /// gets the same lidar noise as one with it.
+    fn sensor_rng(&self, i: usize, salt: u64) -> ChaCha8Rng {
         let run = self.run;
-        let base = run.base_truth(i);
-        let camera = run.opts.camera_mount.camera_pose(&base);
-        let scene = run.scene_at(i).clone();
+        ChaCha8Rng::seed_from_u64(mix64(
+            run.opts.seed.wrapping_mul(0x9e37)
+                ^ (i as u64)
+                ^ (u64::from(run.plan.truth.session) << 48)
+                ^ salt.wrapping_mul(0xa24b_aed4_963e_e407),
+        ))
+    }
+
+    /// The RGB image, 16-bit depth and truth masks seen from `camera`.
+    fn render_camera(
+        &mut self,
+        i: usize,
+        scene: &Scene,
+        camera: &Pose3,
+    ) -> Result<(RgbImage, DepthImage, GrayImage, GrayImage), SimError> {
+        let run = self.run;
         let view = render(
-            &scene,
+            scene,
             &run.lighting(),
-            &camera,
+            camera,
             &run.sensors.camera,
             &mut self.scratch,
         );
-        let mut rng = ChaCha8Rng::seed_from_u64(mix64(
-            run.opts.seed.wrapping_mul(0x9e37)
-                ^ (i as u64)
-                ^ (u64::from(run.plan.truth.session) << 48),
-        ));
+        let mut rng = self.sensor_rng(i, 0);
         let (w, h) = (view.width, view.height);
         let mut rgb = view.rgb.clone();
         add_rgb_noise(&mut rgb, run.opts.rgb_noise, rng_seed(&mut rng));
@@ -283,6 +293,26 @@ impl SimFrames<'_> {
             })
             .collect();
         let depth = DepthImage::new(w, h, raw, run.sensors.depth_scale)?;
+        let mask = |data: Vec<u8>| {
+            GrayImage::from_raw(w, h, data)
+                .ok_or_else(|| SimError::Encode("mask buffer does not match its size".into()))
+        };
+        Ok((rgb, depth, mask(view.shadow)?, mask(view.highlight)?))
+    }
+
+    fn render_frame(&mut self, i: usize) -> Result<SimFrame, SimError> {
+        self.advance_odometry(i);
+        let run = self.run;
+        let base = run.base_truth(i);
+        let camera = run.opts.camera_mount.camera_pose(&base);
+        let scene = run.scene_at(i).clone();
+        let (rgb, depth, shadow_mask, highlight_mask) = if run.opts.camera {
+            let (rgb, depth, shadow, highlight) = self.render_camera(i, &scene, &camera)?;
+            (Some(rgb), Some(depth), shadow, highlight)
+        } else {
+            (None, None, GrayImage::new(0, 0), GrayImage::new(0, 0))
+        };
+        let mut rng = self.sensor_rng(i, 1);
         let lidar = run.opts.lidar;
         let ranges: Vec<f32> = scan_ranges(&scene, &base, &lidar, &mut self.scratch)
             .into_iter()
@@ -307,22 +337,18 @@ impl SimFrames<'_> {
         let frame = Frame::new(
             run.stamp(i),
             Some(odometry),
-            Some(rgb),
-            Some(depth),
+            rgb,
+            depth,
             Some(scan),
             &run.sensors,
         )?;
-        let mask = |data: Vec<u8>| {
-            GrayImage::from_raw(w, h, data)
-                .ok_or_else(|| SimError::Encode("mask buffer does not match its size".into()))
-        };
         Ok(SimFrame {
             index: i,
             frame,
             base_truth: base,
             camera_truth: camera,
-            shadow_mask: mask(view.shadow)?,
-            highlight_mask: mask(view.highlight)?,
+            shadow_mask,
+            highlight_mask,
         })
     }
 }

@@ -141,6 +141,8 @@ pub struct SimOptions {
     pub depth_noise: bool,
     /// σ of the per-pixel colour noise, in grey levels.
     pub rgb_noise: f64,
+    /// Render the RGB-D camera; off gives frames with odometry and lidar only (much faster).
+    pub camera: bool,
 }
 
 impl Default for SimOptions {
@@ -162,6 +164,7 @@ impl Default for SimOptions {
             lidar_sigma_m: 0.01,
             depth_noise: true,
             rgb_noise: 1.5,
+            camera: true,
         }
     }
 }

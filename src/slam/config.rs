@@ -172,7 +172,7 @@ impl Default for RefineConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ChangeConfig {
-    /// Cells a region needs before it is reported.
+    /// Cells a region needs before it is reported (12 at 5 cm: 0.6 m of outline).
     pub min_cells: usize,
     /// Changed cells up to this many cells apart belong to one region.
     pub gap_cells: i32,
@@ -186,7 +186,7 @@ pub struct ChangeConfig {
 impl Default for ChangeConfig {
     fn default() -> Self {
         Self {
-            min_cells: 6,
+            min_cells: 12,
             gap_cells: 2,
             structure_margin_cells: 1,
             same_change_radius_m: 0.5,

@@ -99,6 +99,17 @@ pub struct FrameResult {
     pub timings: Vec<StageTiming>,
 }
 
+impl FrameResult {
+    /// Whether the engine flags a kidnap on this frame: a detection, or still kidnapped.
+    pub fn flags_kidnap(&self) -> bool {
+        self.status == TrackingStatus::Kidnapped
+            || self
+                .events
+                .iter()
+                .any(|e| matches!(e, Event::KidnapDetected { .. }))
+    }
+}
+
 /// A map to relocalise against: the grid snapshot and the keyframes it was built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceMap {

@@ -1,0 +1,101 @@
+//! The engine's headline numbers on the simulator's scenarios, seeded so they cannot flake:
+//! lidar and odometry only at 1 Hz (the camera is not rendered), in process. `dikslam run` on a
+//! `dikslam sim` folder gives the full-rate and RGB-D numbers (README, "Accuracy").
+
+use dikslam::eval::{
+    KidnapCriteria, PlanarPoint, ScenarioRun, ScenarioScore, ScenarioTruthPoints, Trajectory,
+    score_scenario,
+};
+use dikslam::sim::{Scenario, ScenarioKind, SimOptions};
+use dikslam::slam::{Session, SessionConfig};
+
+fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioScore {
+    let opts = SimOptions {
+        seed,
+        rate_hz: 1.0,
+        camera,
+        ..SimOptions::default()
+    };
+    let sim = Scenario::new(kind, &opts).unwrap();
+    let mut config = SessionConfig::preset(preset).unwrap();
+    config.sensors = sim.sensor_config();
+    config.seed = seed;
+    let mut session = Session::new(config).unwrap();
+    let (mut frames, mut truth) = (Vec::new(), Vec::new());
+    for f in sim.frames() {
+        let f = f.unwrap();
+        truth.push((f.frame.stamp, f.base_truth));
+        let r = session.process(f.frame).unwrap();
+        frames.push((r.stamp, r.flags_kidnap()));
+    }
+    let detected: Vec<PlanarPoint> = session
+        .changes()
+        .iter()
+        .map(|c| PlanarPoint {
+            x: c.centroid_x_m,
+            y: c.centroid_y_m,
+        })
+        .collect();
+    let kidnap_frames: Vec<usize> = sim.truth().kidnaps.iter().map(|k| k.frame_index).collect();
+    let changed: Vec<PlanarPoint> = sim
+        .truth()
+        .object_changes
+        .iter()
+        .map(|c| PlanarPoint {
+            x: c.footprint.center[0],
+            y: c.footprint.center[1],
+        })
+        .collect();
+    score_scenario(
+        &ScenarioRun {
+            base_truth: &Trajectory::from_planar(truth),
+            base_estimate: &Trajectory::from_planar(session.trajectory()),
+            frames: &frames,
+            detected_changes: &detected,
+        },
+        &ScenarioTruthPoints {
+            kidnap_frames: &kidnap_frames,
+            changed_objects: &changed,
+        },
+        &KidnapCriteria {
+            detect_within_frames: 5,
+            ..KidnapCriteria::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn static_route_is_mapped_to_a_few_centimetres_without_false_kidnaps() {
+    let s = run(ScenarioKind::Static, 3, "dik", false);
+    assert!(s.ate_rmse_m < 0.05, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+}
+
+/// Issue 5's kidnap target. Fails today (seed 4, 1 Hz): 1 of 3 kidnaps detected in time and
+/// none recovered, because a kidnap between two places of the same corridor leaves the scan fit
+/// high. `cargo test --release --test slam_scenarios -- --ignored` runs it.
+#[test]
+#[ignore = "kidnap detection and recovery in corridors miss the target (issue 5)"]
+fn every_kidnap_is_detected_and_recovered() {
+    let s = run(ScenarioKind::Kidnap, 4, "dik", true);
+    let k = &s.kidnaps;
+    assert_eq!(k.kidnaps, 3);
+    assert_eq!(k.detected_in_time, 3, "{k:?}");
+    assert_eq!(k.recovered_in_time, 3, "{k:?}");
+}
+
+#[test]
+fn removed_objects_are_found_as_changes() {
+    let s = run(ScenarioKind::Dynamic, 5, "dik", false);
+    let c = &s.changes;
+    assert_eq!(c.ground_truth, 21);
+    let rate = c.detection_rate_percent.unwrap();
+    let precision = c.precision.unwrap();
+    eprintln!(
+        "dynamic: rate {rate:.1} %, precision {precision:.2}, ATE {:.3}",
+        s.ate_rmse_m
+    );
+    assert!(rate >= 70.0, "{c:?}");
+    assert!(precision >= 0.6, "{c:?}");
+}
