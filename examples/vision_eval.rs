@@ -10,7 +10,7 @@
 //!    frames of day 2 (other sun, moved objects, other start) at +5 % and +10 % noise; a query
 //!    is right when the reference is within 1 m and 30° of its true base pose. Filters on / off.
 //!
-//! Run: `cargo run --release --example vision_eval -- --step 12 --seed 1`
+//! Run: `cargo run --release --example vision_eval -- --step 12 --seed 1 [--filters cfg.json]`
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
@@ -52,6 +52,10 @@ struct Args {
     /// Skip the recall table.
     #[arg(long)]
     no_recall: bool,
+    /// Filter configuration (JSON of `FilterConfig`, missing fields default) instead of the
+    /// defaults.
+    #[arg(long)]
+    filters: Option<std::path::PathBuf>,
 }
 
 /// Pooled counts of one condition.
@@ -62,11 +66,19 @@ struct MaskRow {
     highlight: MaskCounts,
 }
 
-fn filters() -> FilterConfig {
-    FilterConfig {
+/// The filter configuration of this run: `--filters FILE` or the defaults, serial bands.
+fn load_filters(path: Option<&std::path::Path>) -> Result<FilterConfig> {
+    let cfg = match path {
+        Some(p) => serde_json::from_str(
+            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        )
+        .with_context(|| format!("parsing {}", p.display()))?,
+        None => FilterConfig::default(),
+    };
+    Ok(FilterConfig {
         bands: Some(1),
-        ..FilterConfig::default()
-    }
+        ..cfg
+    })
 }
 
 fn rgb_of(f: &SimFrame) -> Result<&RgbImage> {
@@ -76,12 +88,11 @@ fn rgb_of(f: &SimFrame) -> Result<&RgbImage> {
         .context("a simulated frame without RGB")
 }
 
-fn mask_row(run: &SimRun, step: usize) -> Result<MaskRow> {
+fn mask_row(run: &SimRun, step: usize, cfg: &FilterConfig) -> Result<MaskRow> {
     let mut row = MaskRow::default();
-    let cfg = filters();
     for f in run.frames().step_by(step) {
         let f = f?;
-        let out = filter_frame(rgb_of(&f)?, &cfg)?;
+        let out = filter_frame(rgb_of(&f)?, cfg)?;
         row.shadow
             .add(out.shadow_mask.bits(), f.shadow_mask.as_raw())?;
         row.highlight
@@ -124,9 +135,9 @@ fn close(reference: &Pose2, query: &Pose2) -> bool {
 }
 
 /// Signatures of a frame without and with the filters.
-fn signatures(f: &SimFrame, sig: &SignatureConfig) -> Result<[Signature; 2]> {
+fn signatures(f: &SimFrame, sig: &SignatureConfig, cfg: &FilterConfig) -> Result<[Signature; 2]> {
     let rgb = rgb_of(f)?;
-    let filtered = filter_frame(rgb, &filters())?;
+    let filtered = filter_frame(rgb, cfg)?;
     Ok([
         Signature::from_image(rgb, sig),
         Signature::from_image(&filtered.image, sig),
@@ -172,6 +183,7 @@ fn main() -> Result<()> {
         bail!("--step must be at least 1");
     }
     let resolution: Resolution = args.resolution.parse()?;
+    let cfg = load_filters(args.filters.as_deref())?;
     let base = SimOptions {
         seed: args.seed,
         resolution,
@@ -182,6 +194,7 @@ fn main() -> Result<()> {
         "# vision_eval: seed {}, {}x{}, every {}th frame\n",
         args.seed, resolution.width, resolution.height, args.step
     );
+    println!("filters: `{}`\n", serde_json::to_string(&cfg)?);
     if !args.no_masks {
         let mut rows = Vec::new();
         for &h in &args.suns {
@@ -190,7 +203,10 @@ fn main() -> Result<()> {
                 ..base.clone()
             };
             let run = Scenario::new(ScenarioKind::Static, &opts)?;
-            rows.push((format!("static, sun {h} h"), mask_row(&run, args.step)?));
+            rows.push((
+                format!("static, sun {h} h"),
+                mask_row(&run, args.step, &cfg)?,
+            ));
             eprintln!("masks at {h} h done ({:.0} s)", t0.elapsed().as_secs_f64());
         }
         let flat = SimOptions {
@@ -202,7 +218,7 @@ fn main() -> Result<()> {
         let run = Scenario::new(ScenarioKind::Static, &flat)?;
         rows.push((
             "sun off, lamps off (ambient only)".into(),
-            mask_row(&run, args.step)?,
+            mask_row(&run, args.step, &cfg)?,
         ));
         let mut matte = dikslam::sim::default_world();
         for m in matte.materials.values_mut() {
@@ -216,7 +232,7 @@ fn main() -> Result<()> {
         let run = Scenario::in_world(matte, ScenarioKind::Static, &dark)?;
         rows.push((
             "sun off, lamps on, all matte".into(),
-            mask_row(&run, args.step)?,
+            mask_row(&run, args.step, &cfg)?,
         ));
         eprintln!("control runs done ({:.0} s)", t0.elapsed().as_secs_f64());
         println!("## Mask quality (pixel counts pooled over the frames)\n");
@@ -230,7 +246,7 @@ fn main() -> Result<()> {
         let refs = frames_at(&day1, &kf)?;
         let ref_sigs = refs
             .iter()
-            .map(|f| signatures(f, &sig))
+            .map(|f| signatures(f, &sig, &cfg))
             .collect::<Result<Vec<_>>>()?;
         let ref_poses: Vec<Pose2> = refs.iter().map(|f| f.base_truth).collect();
         eprintln!(
@@ -257,7 +273,7 @@ fn main() -> Result<()> {
                 let q = q?;
                 let correct: Vec<bool> =
                     ref_poses.iter().map(|r| close(r, &q.base_truth)).collect();
-                let qs = signatures(&q, &sig)?;
+                let qs = signatures(&q, &sig, &cfg)?;
                 for (on, score) in scores.iter_mut().enumerate() {
                     let d: Vec<f64> = ref_sigs.iter().map(|r| dis(&r[on], &qs[on])).collect();
                     score.add_query(&d, &correct)?;

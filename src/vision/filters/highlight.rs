@@ -111,8 +111,12 @@ fn remove(px: [u8; 3], s: f64) -> [u8; 3] {
 /// 1-D min filter of radius r (window clipped at the ends): van Herk/Gil-Werman, O(1) per sample.
 pub fn min_filter_1d(src: &[u8], r: usize, out: &mut [u8], g: &mut Vec<u8>, hbuf: &mut Vec<u8>) {
     let n = src.len();
-    if r == 0 || n == 0 {
+    if r == 0 || n < 2 {
         out[..n].copy_from_slice(src);
+        return;
+    }
+    if r == 1 {
+        min3(src, &mut out[..n]);
         return;
     }
     let k = 2 * r + 1;
@@ -139,6 +143,16 @@ pub fn min_filter_1d(src: &[u8], r: usize, out: &mut [u8], g: &mut Vec<u8>, hbuf
     // Window of padded positions [x, x + k − 1] for output x.
     for (x, o) in out[..n].iter_mut().enumerate() {
         *o = hbuf[x].min(g[x + k - 1]);
+    }
+}
+
+/// The radius-1 min filter (3 taps, clipped at the ends) of `src` (at least 2 samples).
+fn min3(src: &[u8], out: &mut [u8]) {
+    let n = src.len();
+    out[0] = src[0].min(src[1]);
+    out[n - 1] = src[n - 2].min(src[n - 1]);
+    for (o, w) in out[1..n - 1].iter_mut().zip(src.windows(3)) {
+        *o = w[0].min(w[1]).min(w[2]);
     }
 }
 

@@ -46,7 +46,7 @@ pub fn ndi_bin(v: f32) -> u8 {
 }
 
 /// The NDI bin of a pixel, or `None` if it is invalid (too dark). The hot-path form of
-/// `ndi_bin(ndi(S, I))`: it needs only R+G+B and min(R,G,B), so it skips the hue.
+/// `ndi_bin(ndi(S, I))`: the bin depends only on R+G+B and min(R,G,B), so it is a table look-up.
 #[inline]
 pub fn pixel_ndi_bin(r: u8, g: u8, b: u8) -> Option<u8> {
     let sum = u32::from(r) + u32::from(g) + u32::from(b);
@@ -54,9 +54,29 @@ pub fn pixel_ndi_bin(r: u8, g: u8, b: u8) -> Option<u8> {
         return None;
     }
     let mn = r.min(g).min(b);
-    let i = sum as f32 / 765.0;
-    let s = 1.0 - 3.0 * f32::from(mn) / sum as f32;
-    Some(ndi_bin(ndi(s, i)))
+    Some(ndi_table()[sum as usize * 256 + usize::from(mn)])
+}
+
+/// bin(NDI) for every (R+G+B, min) pair, row `sum`, column `min`, built once.
+fn ndi_table() -> &'static [u8] {
+    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = vec![0u8; 766 * 256];
+        for sum in MIN_VALID_SUM..=765 {
+            for mn in 0..=(sum / 3).min(255) {
+                t[sum as usize * 256 + mn as usize] = exact_ndi_bin(sum, mn);
+            }
+        }
+        t
+    })
+}
+
+/// floor((NDI+1)/2·256) in exact integers: with S = (s−3m)/s and I = s/765,
+/// (NDI+1)/2 = a/(a+b) for a = 765·(s−3m) and b = s².
+fn exact_ndi_bin(sum: u32, mn: u32) -> u8 {
+    let a = 765 * u64::from(sum - 3 * mn);
+    let b = u64::from(sum) * u64::from(sum);
+    (256 * a / (a + b)).min(255) as u8
 }
 
 #[cfg(test)]

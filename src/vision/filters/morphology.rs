@@ -8,15 +8,14 @@ fn window3(mask: &[u8], width: usize, height: usize, bands: Bands, erode: bool) 
     for_each_band_mut(&mut horiz, width, bands, |rows, out| {
         for (v, row_out) in rows.zip(out.chunks_exact_mut(width)) {
             let row = &mask[v * width..(v + 1) * width];
-            for u in 0..width {
-                let mut m = row[u];
-                if u > 0 {
-                    m = pick(m, row[u - 1]);
-                }
-                if u + 1 < width {
-                    m = pick(m, row[u + 1]);
-                }
-                row_out[u] = m;
+            if width < 2 {
+                row_out.copy_from_slice(row);
+                continue;
+            }
+            row_out[0] = pick(row[0], row[1]);
+            row_out[width - 1] = pick(row[width - 2], row[width - 1]);
+            for (o, w) in row_out[1..width - 1].iter_mut().zip(row.windows(3)) {
+                *o = pick(pick(w[0], w[1]), w[2]);
             }
         }
     });
