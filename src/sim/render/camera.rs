@@ -4,6 +4,7 @@
 //! intersection); a tilted camera casts per pixel. The pixels of a wall column share their
 //! 2-D position, so lamp shadow rays reuse their 2-D crossings down the column. Depth is the optical-axis distance `z`.
 
+use super::floor_cache::{FloorCache, Known};
 use super::lighting::{Lighting, Lights, Shade, SurfacePoint, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
 use crate::geometry::{CameraIntrinsics, Pose3};
@@ -124,6 +125,8 @@ pub fn render(
     };
     let lights = Lights::from(lighting);
     scratch.lamp_memo.begin_frame();
+    let mut floor = std::mem::take(&mut scratch.floor_cache);
+    floor.begin_frame(scene, &lights);
     let r = pose.rotation.to_rotation_matrix();
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
@@ -171,7 +174,7 @@ pub fn render(
             let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let view_dir = [-d[0] / dn, -d[1] / dn, -d[2] / dn];
             let (shade_out, depth_ok, normal) =
-                shade_surface(scene, &lights, surf, p, view_dir, scratch);
+                shade_surface(scene, &lights, surf, p, view_dir, &mut floor, scratch);
             let idx = v * w + u;
             let cos = normal[0] * view_dir[0] + normal[1] * view_dir[1] + normal[2] * view_dir[2];
             if depth_ok {
@@ -185,6 +188,7 @@ pub fn render(
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
+    scratch.floor_cache = floor;
     view
 }
 
@@ -202,6 +206,7 @@ fn shade_surface(
     surf: Surf,
     p: [f64; 3],
     view: [f64; 3],
+    floor: &mut FloorCache,
     scratch: &mut Scratch,
 ) -> (Shade, bool, [f64; 3]) {
     let emissive = |rgb: [f32; 3]| Shade {
@@ -209,10 +214,14 @@ fn shade_surface(
         shadow: false,
         highlight: false,
     };
+    let mut known = Known::NONE;
     let (mat_idx, uv, salt, n) = match surf {
         Surf::Floor => {
-            let (floor, _) = scene.zone_materials(p[0], p[1]);
-            (floor, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
+            if let Some(cell) = scene.grid.cell_of(p[0], p[1]) {
+                known = floor.known(scene, lighting, cell, p[0], p[1], scratch);
+            }
+            let (floor_mat, _) = scene.zone_materials(p[0], p[1]);
+            (floor_mat, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
         }
         Surf::Ceiling => {
             let (_, ceiling) = scene.zone_materials(p[0], p[1]);
@@ -284,6 +293,7 @@ fn shade_surface(
             &SurfacePoint { p, n, view },
             mat,
             albedo,
+            known,
             scratch,
         ),
         true,

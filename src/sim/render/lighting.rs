@@ -16,6 +16,7 @@
 //! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels): a shift towards white that the §4 filter's
 //! dark channel sees.
 
+use super::floor_cache::Known;
 use super::scene::{Prim, Scene, Scratch, WallSurface};
 use super::shadow_memo::Span;
 use super::texture::MaterialR;
@@ -315,13 +316,15 @@ pub struct SurfacePoint {
     pub view: [f64; 3],
 }
 
-/// Shades a surface point with the material `mat` whose albedo there is `albedo`.
+/// Shades a surface point with the material `mat` whose albedo there is `albedo`. Lights
+/// whose path `known` answers are not traced.
 pub fn shade(
     scene: &Scene,
     lighting: &Lights,
     sp: &SurfacePoint,
     mat: &MaterialR,
     albedo: [f32; 3],
+    known: Known,
     scratch: &mut Scratch,
 ) -> Shade {
     let SurfacePoint { p, n, view } = *sp;
@@ -345,7 +348,7 @@ pub fn shade(
     if lighting.lamps_on
         && let Some(cell) = scene.grid.cell_of(p[0], p[1])
     {
-        for &li in &scene.grid.lamps[cell] {
+        for (slot, &li) in scene.grid.lamps[cell].iter().enumerate() {
             let lamp = &scene.lamps[li as usize];
             let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
             // Cheap rejections first: `down` has the sign of d[2], and beyond this squared
@@ -373,7 +376,10 @@ pub fn shade(
             let fade = (1.0 - x * x * x * x).powi(2);
             let strength = lamp.intensity * down * fade / (1.0 + dist2);
             let e = strength * nl;
-            match lamp_path_indexed(scene, li as usize, origin, scratch) {
+            let path = known
+                .lamp(slot)
+                .unwrap_or_else(|| lamp_path_indexed(scene, li as usize, origin, scratch));
+            match path {
                 Path::Lit => {
                     received += e;
                     let x2 = x * x;
@@ -392,7 +398,10 @@ pub fn shade(
         let ns = dot(n, s);
         if ns > 0.0 {
             let e = SUN_INTENSITY * ns;
-            match sun_path(scene, origin, sun, scratch) {
+            let path = known
+                .sun()
+                .unwrap_or_else(|| sun_path(scene, origin, sun, scratch));
+            match path {
                 Path::Lit => {
                     received += e;
                     add_spec(s, SUN_SPECULAR);

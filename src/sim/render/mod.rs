@@ -2,6 +2,7 @@
 //! shadows and highlights, the RGB-D camera and the 2-D lidar.
 
 pub mod camera;
+pub mod floor_cache;
 pub mod lamp_index;
 pub mod lidar;
 pub mod lighting;

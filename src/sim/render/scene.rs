@@ -1,12 +1,14 @@
 //! The world compiled for ray casting: walls and object parts as 2-D primitives with a height
 //! range, indexed by a uniform grid, and 2-D ray traversal over it (Amanatides & Woo 1987).
 
+use super::floor_cache::FloorCache;
 use super::lamp_index::LampIndex;
 use super::num::cell_index;
 use super::shadow_memo::LampMemo;
 use super::texture::MaterialR;
 use crate::sim::SimError;
 use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Grid cell size, metres.
 const CELL_M: f64 = 1.0;
@@ -174,9 +176,15 @@ impl Grid {
     }
 }
 
-/// The compiled world with one set of objects present.
+/// Source of [`Scene::id`]s.
+static NEXT_SCENE_ID: AtomicU64 = AtomicU64::new(1);
+
+/// The compiled world with one set of objects present. A scene is not changed after it is
+/// built (caches of its lighting are keyed on its id).
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// Unique per build, never 0: what per-run caches of this scene's lighting are keyed on.
+    pub id: u64,
     pub ceiling: f64,
     pub ambient: f64,
     pub materials: Vec<MaterialR>,
@@ -192,13 +200,15 @@ pub struct Scene {
 }
 
 /// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray,
-/// the crossings of the current ray, and the frame's reusable lamp shadow-ray crossings.
+/// the crossings of the current ray, the frame's reusable lamp shadow-ray crossings, and the
+/// run's floor light visibility (kept while scene and lights stay the same).
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     stamp: u32,
     seen: Vec<u32>,
     pub hits: Vec<Hit2>,
     pub lamp_memo: LampMemo,
+    pub floor_cache: FloorCache,
 }
 
 impl Scratch {
@@ -320,6 +330,7 @@ impl Scene {
         let grid = build_grid(&boxes, &lamps);
         let lamp_index = LampIndex::build(&lamps, &boxes);
         Ok(Self {
+            id: NEXT_SCENE_ID.fetch_add(1, Ordering::Relaxed),
             ceiling: world.ceiling_height_m,
             ambient: world.ambient,
             materials,
