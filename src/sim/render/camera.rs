@@ -4,7 +4,8 @@
 //! intersection); a tilted camera casts per pixel. The pixels of a wall column share their
 //! 2-D position, so lamp shadow rays reuse their 2-D crossings down the column. Depth is the optical-axis distance `z`.
 
-use super::floor_cache::{FloorCache, Known};
+use super::floor_cache::{FloorCache, Lookup};
+use super::floor_light::shade_from_lattice;
 use super::lighting::{Lighting, Lights, Shade, SurfacePoint, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
 use crate::geometry::{CameraIntrinsics, Pose3};
@@ -214,11 +215,11 @@ fn shade_surface(
         shadow: false,
         highlight: false,
     };
-    let mut known = Known::NONE;
+    let mut lattice = Lookup::NONE;
     let (mat_idx, uv, salt, n) = match surf {
         Surf::Floor => {
             if let Some(cell) = scene.grid.cell_of(p[0], p[1]) {
-                known = floor.known(scene, lighting, cell, p[0], p[1], scratch);
+                lattice = floor.lookup(scene, lighting, cell, p[0], p[1], scratch);
             }
             let (floor_mat, _) = scene.zone_materials(p[0], p[1]);
             (floor_mat, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
@@ -286,17 +287,10 @@ fn shade_surface(
         uv.1,
         salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ u64::from(mat_idx),
     );
-    (
-        shade(
-            scene,
-            lighting,
-            &SurfacePoint { p, n, view },
-            mat,
-            albedo,
-            known,
-            scratch,
-        ),
-        true,
-        n,
-    )
+    let sp = SurfacePoint { p, n, view };
+    let shaded = match lattice.light {
+        Some(light) => shade_from_lattice(scene, lighting, &sp, mat, albedo, lattice.known, light),
+        None => shade(scene, lighting, &sp, mat, albedo, lattice.known, scratch),
+    };
+    (shaded, true, n)
 }

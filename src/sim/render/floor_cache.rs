@@ -8,10 +8,14 @@
 //! that slips between all four corners could be missed (the thinnest occluders, table legs,
 //! are 5 cm across).
 //!
+//! Each lattice point also keeps the direct light it receives and the light blocked from it.
+//! Where the four corners agree on every light, a pixel interpolates those bilinearly instead
+//! of summing the lamps (the diffuse light is smooth there: no edge crosses the square).
+//!
 //! The answers are a pure function of the scene, the lights and the point, so the output does
 //! not depend on what was cached before.
 
-use super::lighting::{Lights, Path, lamp_path_indexed, sun_path};
+use super::lighting::{Lights, Path, lamp_path_indexed, lamp_term, sun_path, sun_term};
 use super::num::floor;
 use super::scene::{Scene, Scratch};
 
@@ -80,12 +84,35 @@ fn decode(code: u64) -> Option<Path> {
     }
 }
 
+/// What the lattice gives a floor pixel: per-light answers, and the interpolated direct
+/// light received and blocked when the corners agree on every light.
+#[derive(Debug, Clone, Copy)]
+pub struct Lookup {
+    pub known: Known,
+    pub light: Option<[f64; 2]>,
+}
+
+impl Lookup {
+    /// Nothing from the lattice.
+    pub const NONE: Lookup = Lookup {
+        known: Known::NONE,
+        light: None,
+    };
+}
+
+/// The lattice points of one grid cell: answers, and direct light received and blocked.
+#[derive(Debug, Clone)]
+struct Tile {
+    words: Box<[u64]>,
+    light: Box<[[f32; 2]]>,
+}
+
 /// The lattice answers for one scene and one set of lights, per world grid cell.
 #[derive(Debug, Clone, Default)]
 pub struct FloorCache {
     scene_id: u64,
     lights: Option<Lights>,
-    tiles: Vec<Option<Box<[u64]>>>,
+    tiles: Vec<Option<Tile>>,
     used: usize,
 }
 
@@ -106,9 +133,9 @@ impl FloorCache {
         self.used = 0;
     }
 
-    /// What the lattice says about the lights at floor point (x, y) in grid cell `cell`,
-    /// working out missing corners of its square.
-    pub fn known(
+    /// What the lattice gives the floor point (x, y) in grid cell `cell`, working out missing
+    /// corners of its square.
+    pub fn lookup(
         &mut self,
         scene: &Scene,
         lights: &Lights,
@@ -116,39 +143,57 @@ impl FloorCache {
         x: f64,
         y: f64,
         scratch: &mut Scratch,
-    ) -> Known {
+    ) -> Lookup {
         let g = &scene.grid;
         let (cx, cy) = (cell % g.nx, cell / g.nx);
         let x0 = g.origin[0] + cx as f64;
         let y0 = g.origin[1] + cy as f64;
-        let ia = lattice_index((x - x0) * PER_CELL as f64);
-        let ib = lattice_index((y - y0) * PER_CELL as f64);
+        let (u, v) = ((x - x0) * PER_CELL as f64, (y - y0) * PER_CELL as f64);
+        let (ia, ib) = (lattice_index(u), lattice_index(v));
         if self.tiles.get(cell).is_some_and(Option::is_none) {
             if self.used >= MAX_TILES {
                 let n = self.tiles.len();
                 self.clear(n);
             }
-            self.tiles[cell] = Some(vec![0; SIDE * SIDE].into_boxed_slice());
+            self.tiles[cell] = Some(Tile {
+                words: vec![0; SIDE * SIDE].into_boxed_slice(),
+                light: vec![[0.0; 2]; SIDE * SIDE].into_boxed_slice(),
+            });
             self.used += 1;
         }
         let Some(Some(tile)) = self.tiles.get_mut(cell) else {
-            return Known::NONE;
+            return Lookup::NONE;
         };
         let mut words = [0u64; 4];
+        let mut light = [[0f32; 2]; 4];
         for (k, (da, db)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
             let (a, b) = (ia + da, ib + db);
-            let w = &mut tile[b * SIDE + a];
-            if *w & VALID == 0 {
+            let i = b * SIDE + a;
+            if tile.words[i] & VALID == 0 {
                 let q = [x0 + a as f64 * SPACING_M, y0 + b as f64 * SPACING_M];
-                *w = lattice_word(scene, lights, cell, q, scratch);
+                (tile.words[i], tile.light[i]) = lattice_point(scene, lights, cell, q, scratch);
             }
-            words[k] = *w;
+            words[k] = tile.words[i];
+            light[k] = tile.light[i];
         }
         let [a, b, c, d] = words;
-        Known {
+        let known = Known {
             word: a,
             agree: !((a ^ b) | (a ^ c) | (a ^ d)),
-        }
+        };
+        let all_agree = a == b && a == c && a == d && g.lamps[cell].len() <= MAX_SLOTS;
+        let light = all_agree.then(|| {
+            let (fu, fv) = (
+                (u - ia as f64).clamp(0.0, 1.0),
+                (v - ib as f64).clamp(0.0, 1.0),
+            );
+            [0, 1].map(|j| {
+                let lo = f64::from(light[0][j]) * (1.0 - fu) + f64::from(light[1][j]) * fu;
+                let hi = f64::from(light[2][j]) * (1.0 - fu) + f64::from(light[3][j]) * fu;
+                lo * (1.0 - fv) + hi * fv
+            })
+        });
+        Lookup { known, light }
     }
 }
 
@@ -158,36 +203,47 @@ fn lattice_index(v: f64) -> usize {
 }
 
 /// The answers at lattice point `q` for the sun and every lamp of grid cell `cell` that could
-/// light a floor point of the squares around `q`.
-fn lattice_word(
+/// light a floor point of the squares around `q`, and the direct light `q` receives and the
+/// light blocked from it.
+fn lattice_point(
     scene: &Scene,
     lights: &Lights,
     cell: usize,
     q: [f64; 2],
     scratch: &mut Scratch,
-) -> u64 {
+) -> (u64, [f32; 2]) {
+    const UP: [f64; 3] = [0.0, 0.0, 1.0];
     let origin = [q[0], q[1], ORIGIN_Z];
     let mut word = VALID;
+    let (mut received, mut blocked) = (0.0, 0.0);
+    let mut add = |path: Path, e: f64| match path {
+        Path::Lit => received += e,
+        Path::Occluded => blocked += e,
+        Path::NotReached => {}
+    };
     if let Some(sun) = &lights.sun {
-        word |= encode(sun_path(scene, origin, sun, scratch));
+        let path = sun_path(scene, origin, sun, scratch);
+        word |= encode(path);
+        add(path, sun_term(sun, UP).unwrap_or(0.0));
     }
-    if !lights.lamps_on {
-        return word;
-    }
-    // A point of a square is within a diagonal of each corner.
-    let margin = SPACING_M * std::f64::consts::SQRT_2 + 1e-6;
-    for (slot, &li) in scene.grid.lamps[cell].iter().take(MAX_SLOTS).enumerate() {
-        let lamp = &scene.lamps[li as usize];
-        let (dx, dy) = (lamp.pos[0] - q[0], lamp.pos[1] - q[1]);
-        let dz = lamp.pos[2];
-        let reach = lamp.range + margin;
-        if dz <= 0.0 || dx * dx + dy * dy + dz * dz > reach * reach {
-            continue;
+    if lights.lamps_on {
+        // A point of a square is within a diagonal of each corner.
+        let margin = SPACING_M * std::f64::consts::SQRT_2 + 1e-6;
+        let p = [q[0], q[1], 0.0];
+        for (slot, &li) in scene.grid.lamps[cell].iter().take(MAX_SLOTS).enumerate() {
+            let lamp = &scene.lamps[li as usize];
+            let (dx, dy) = (lamp.pos[0] - q[0], lamp.pos[1] - q[1]);
+            let dz = lamp.pos[2];
+            let reach = lamp.range + margin;
+            if dz <= 0.0 || dx * dx + dy * dy + dz * dz > reach * reach {
+                continue;
+            }
+            let path = lamp_path_indexed(scene, li as usize, origin, scratch);
+            word |= encode(path) << (2 + 2 * slot);
+            add(path, lamp_term(lamp, p, UP).map_or(0.0, |t| t.e));
         }
-        let path = lamp_path_indexed(scene, li as usize, origin, scratch);
-        word |= encode(path) << (2 + 2 * slot);
     }
-    word
+    (word, [received as f32, blocked as f32])
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@
 //! dark channel sees.
 
 use super::floor_cache::Known;
-use super::scene::{Prim, Scene, Scratch, WallSurface};
+use super::scene::{LampR, Prim, Scene, Scratch, WallSurface};
 use super::shadow_memo::Span;
 use super::texture::MaterialR;
 use serde::{Deserialize, Serialize};
@@ -33,7 +33,7 @@ pub const SUN_INTENSITY: f64 = 1.1;
 /// fades out towards the lamp's range).
 const LAMP_SPECULAR: f64 = 0.3;
 /// Brightness of the sun's mirror image.
-const SUN_SPECULAR: f64 = 1.5;
+pub const SUN_SPECULAR: f64 = 1.5;
 /// Offset of shadow-ray origins along the normal, against self-intersection.
 const RAY_EPS: f64 = 1e-4;
 
@@ -316,6 +316,70 @@ pub struct SurfacePoint {
     pub view: [f64; 3],
 }
 
+/// The direct light of one lamp at a surface point, before its shadow ray.
+#[derive(Debug, Clone, Copy)]
+pub struct LampTerm {
+    /// Unit direction towards the lamp.
+    pub l: [f64; 3],
+    /// Irradiance if the lamp is not blocked.
+    pub e: f64,
+    /// Strength of the lamp's mirror image.
+    pub spec: f64,
+}
+
+/// The light lamp `lamp` would give the point `p` with normal `n`, or `None` when it gives
+/// none (out of range, below the point, or behind the surface).
+#[inline]
+pub fn lamp_term(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<LampTerm> {
+    let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
+    // Cheap rejections first: `down` has the sign of d[2], and beyond this squared distance
+    // the rounded `dist` is surely past the range.
+    let dist2 = dot(d, d);
+    if d[2] <= 0.0 || dist2 > lamp.range * lamp.range * (1.0 + 1e-12) {
+        return None;
+    }
+    // A surface facing away from the lamp gets nothing (sign of n·d, before dividing).
+    if dot(n, d) <= 0.0 {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    if dist >= lamp.range || dist < 1e-6 {
+        return None;
+    }
+    let inv = 1.0 / dist;
+    let l = d.map(|v| v * inv);
+    let nl = dot(n, l);
+    let down = l[2];
+    if nl <= 0.0 || down <= 0.0 {
+        return None;
+    }
+    let x = dist / lamp.range;
+    let fade = (1.0 - x * x * x * x).powi(2);
+    let strength = lamp.intensity * down * fade / (1.0 + dist2);
+    let x2 = x * x;
+    Some(LampTerm {
+        l,
+        e: strength * nl,
+        spec: LAMP_SPECULAR * lamp.intensity * (1.0 - x2 * x2 * x2 * x2),
+    })
+}
+
+/// The sun's irradiance on a surface with normal `n`, if it faces the sun.
+pub fn sun_term(sun: &SunRay, n: [f64; 3]) -> Option<f64> {
+    let ns = dot(n, sun.dir);
+    (ns > 0.0).then(|| SUN_INTENSITY * ns)
+}
+
+/// The Blinn-Phong term of a light from unit direction `l` with mirror-image `strength`.
+#[inline]
+pub fn specular(mat: &MaterialR, sp: &SurfacePoint, l: [f64; 3], strength: f64) -> f64 {
+    let (n, view) = (sp.n, sp.view);
+    let h = [l[0] + view[0], l[1] + view[1], l[2] + view[2]];
+    let len = dot(h, h).sqrt();
+    let nh = if len > 0.0 { dot(n, h) / len } else { 0.0 }.max(0.0);
+    f64::from(mat.specular) * mat.lobe(nh) * strength
+}
+
 /// Shades a surface point with the material `mat` whose albedo there is `albedo`. Lights
 /// whose path `known` answers are not traced.
 pub fn shade(
@@ -327,7 +391,7 @@ pub fn shade(
     known: Known,
     scratch: &mut Scratch,
 ) -> Shade {
-    let SurfacePoint { p, n, view } = *sp;
+    let SurfacePoint { p, n, .. } = *sp;
     let origin = [
         p[0] + n[0] * RAY_EPS,
         p[1] + n[1] * RAY_EPS,
@@ -337,80 +401,51 @@ pub fn shade(
     let mut blocked = 0.0;
     let mut spec = 0.0f64;
     let glossy = mat.specular > 0.0;
-    let mut add_spec = |l: [f64; 3], strength: f64| {
-        if glossy {
-            let h = [l[0] + view[0], l[1] + view[1], l[2] + view[2]];
-            let len = dot(h, h).sqrt();
-            let nh = if len > 0.0 { dot(n, h) / len } else { 0.0 }.max(0.0);
-            spec += f64::from(mat.specular) * mat.lobe(nh) * strength;
-        }
-    };
     if lighting.lamps_on
         && let Some(cell) = scene.grid.cell_of(p[0], p[1])
     {
         for (slot, &li) in scene.grid.lamps[cell].iter().enumerate() {
-            let lamp = &scene.lamps[li as usize];
-            let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
-            // Cheap rejections first: `down` has the sign of d[2], and beyond this squared
-            // distance the rounded `dist` is surely past the range.
-            let dist2 = dot(d, d);
-            if d[2] <= 0.0 || dist2 > lamp.range * lamp.range * (1.0 + 1e-12) {
+            let Some(t) = lamp_term(&scene.lamps[li as usize], p, n) else {
                 continue;
-            }
-            // A surface facing away from the lamp gets nothing (sign of n·d, before dividing).
-            if dot(n, d) <= 0.0 {
-                continue;
-            }
-            let dist = dist2.sqrt();
-            if dist >= lamp.range || dist < 1e-6 {
-                continue;
-            }
-            let inv = 1.0 / dist;
-            let l = d.map(|v| v * inv);
-            let nl = dot(n, l);
-            let down = l[2];
-            if nl <= 0.0 || down <= 0.0 {
-                continue;
-            }
-            let x = dist / lamp.range;
-            let fade = (1.0 - x * x * x * x).powi(2);
-            let strength = lamp.intensity * down * fade / (1.0 + dist2);
-            let e = strength * nl;
+            };
             let path = known
                 .lamp(slot)
                 .unwrap_or_else(|| lamp_path_indexed(scene, li as usize, origin, scratch));
             match path {
                 Path::Lit => {
-                    received += e;
-                    let x2 = x * x;
-                    add_spec(
-                        l,
-                        LAMP_SPECULAR * lamp.intensity * (1.0 - x2 * x2 * x2 * x2),
-                    );
+                    received += t.e;
+                    if glossy {
+                        spec += specular(mat, sp, t.l, t.spec);
+                    }
                 }
-                Path::Occluded => blocked += e,
+                Path::Occluded => blocked += t.e,
                 Path::NotReached => {}
             }
         }
     }
-    if let Some(sun) = &lighting.sun {
-        let s = sun.dir;
-        let ns = dot(n, s);
-        if ns > 0.0 {
-            let e = SUN_INTENSITY * ns;
-            let path = known
-                .sun()
-                .unwrap_or_else(|| sun_path(scene, origin, sun, scratch));
-            match path {
-                Path::Lit => {
-                    received += e;
-                    add_spec(s, SUN_SPECULAR);
+    if let Some(sun) = &lighting.sun
+        && let Some(e) = sun_term(sun, n)
+    {
+        let path = known
+            .sun()
+            .unwrap_or_else(|| sun_path(scene, origin, sun, scratch));
+        match path {
+            Path::Lit => {
+                received += e;
+                if glossy {
+                    spec += specular(mat, sp, sun.dir, SUN_SPECULAR);
                 }
-                Path::Occluded => blocked += e,
-                Path::NotReached => {}
             }
+            Path::Occluded => blocked += e,
+            Path::NotReached => {}
         }
     }
+    finish(albedo, received, blocked, spec)
+}
+
+/// The colour and mask bits from the light a point receives, the light blocked from it, and
+/// its specular term.
+pub fn finish(albedo: [f32; 3], received: f64, blocked: f64, spec: f64) -> Shade {
     let total = received + blocked;
     let shadow = total > 0.0 && blocked >= SHADOW_FRACTION * total;
     let spec = spec as f32;

@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod floor_cache;
+pub mod floor_light;
 pub mod lamp_index;
 pub mod lidar;
 pub mod lighting;

@@ -21,9 +21,37 @@ pub fn cell_index(v: f64, n: usize) -> Option<usize> {
     (v >= 0.0 && v < n as f64).then_some(v as usize)
 }
 
+/// `x.powi(n)` by the same square-and-multiply sequence as the runtime's `__powidf2`, so bit
+/// for bit equal, but inlined instead of a library call.
+#[inline]
+pub fn powi(mut x: f64, n: i32) -> f64 {
+    let mut m = n.unsigned_abs();
+    let mut y = if m % 2 == 1 { x } else { 1.0 };
+    loop {
+        m >>= 1;
+        if m == 0 {
+            break;
+        }
+        x *= x;
+        if m % 2 == 1 {
+            y *= x;
+        }
+    }
+    if n < 0 { 1.0 / y } else { y }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn powi_matches_the_library() {
+        for x in [0.0, 0.3, 0.871_234_5, 0.999_9, 1.7, -0.6] {
+            for n in [0, 1, 2, 7, 30, 40, 50, 80, 90, -3] {
+                assert_eq!(powi(x, n).to_bits(), x.powi(n).to_bits(), "{x}^{n}");
+            }
+        }
+    }
 
     #[test]
     fn floor_matches_the_library() {

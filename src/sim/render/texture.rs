@@ -1,7 +1,7 @@
 //! Materials compiled for rendering, and their procedural patterns (tiles, paint noise,
 //! stripes, text) evaluated at surface coordinates in metres.
 
-use super::num::floor;
+use super::num::{floor, powi};
 use crate::sim::noise::mix64;
 use crate::sim::world::{Material, Pattern};
 
@@ -112,7 +112,7 @@ impl MaterialR {
     /// The Blinn-Phong lobe `nh^shininess` for `nh` = cos of the normal–half-vector angle.
     pub fn lobe(&self, nh: f64) -> f64 {
         match self.shininess_int {
-            Some(e) => nh.powi(e),
+            Some(e) => powi(nh, e),
             None => nh.powf(f64::from(self.shininess)),
         }
     }
