@@ -4,9 +4,9 @@
 //! scene and lights it was found with. A floor pixel takes a light's answer from the lattice only
 //! when the four corners of its lattice square agree on it; where they differ (a shadow or
 //! room edge crosses the square) it traces that light exactly. Any straight edge through a
-//! square separates its corners, so edges stay exact; only a shadow narrower than the spacing
-//! that slips between all four corners could be missed (the thinnest occluders, table legs,
-//! are 5 cm across).
+//! square separates its corners, so edges stay exact; what can be missed is a shadow's tip
+//! (a corner of its outline) poking into a square without covering a corner, or a sliver
+//! narrower than the spacing (the thinnest occluders, table legs, are 5 cm across).
 //!
 //! Each lattice point also keeps the direct light it receives and the light blocked from it.
 //! Where the four corners agree on every light, a pixel interpolates those bilinearly instead
@@ -17,18 +17,19 @@
 
 use super::lighting::{Lights, Path, lamp_path_indexed, lamp_term, sun_path, sun_term};
 use super::num::floor;
-use super::scene::{Scene, Scratch};
+use super::scene::{CELL_M, Scene, Scratch};
 
 /// Lattice spacing, metres (a power of two, so lattice points are exact offsets).
 pub const SPACING_M: f64 = 1.0 / 32.0;
-/// Lattice squares per grid cell side (the world grid's cells are 1 m).
-const PER_CELL: usize = 32;
+/// Lattice squares per side of a world grid cell (one tile per cell).
+const PER_CELL: usize = (CELL_M / SPACING_M) as usize;
 /// Lattice points per tile side.
 const SIDE: usize = PER_CELL + 1;
 /// Lamps per cell whose answers fit in a word (2 bits each after the sun's, plus a valid bit).
 pub const MAX_SLOTS: usize = 30;
-/// Most tiles kept before the cache starts over (each is `SIDE²` words, ~8.7 KB).
-const MAX_TILES: usize = 2048;
+/// Most tiles kept before the cache starts over (each is `SIDE²` words and light pairs,
+/// ~17 KB, so at most ~18 MB; the default world's floor is well within it).
+const MAX_TILES: usize = 1024;
 /// Set in a word whose answers have been worked out.
 const VALID: u64 = 1 << 63;
 /// Height of the floor's shadow-ray origins (the shading offset along the floor's normal).
@@ -146,8 +147,8 @@ impl FloorCache {
     ) -> Lookup {
         let g = &scene.grid;
         let (cx, cy) = (cell % g.nx, cell / g.nx);
-        let x0 = g.origin[0] + cx as f64;
-        let y0 = g.origin[1] + cy as f64;
+        let x0 = g.origin[0] + cx as f64 * CELL_M;
+        let y0 = g.origin[1] + cy as f64 * CELL_M;
         let (u, v) = ((x - x0) * PER_CELL as f64, (y - y0) * PER_CELL as f64);
         let (ia, ib) = (lattice_index(u), lattice_index(v));
         if self.tiles.get(cell).is_some_and(Option::is_none) {

@@ -367,7 +367,7 @@ pub fn lamp_term(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<LampTerm> {
 /// The sun's irradiance on a surface with normal `n`, if it faces the sun.
 pub fn sun_term(sun: &SunRay, n: [f64; 3]) -> Option<f64> {
     let ns = dot(n, sun.dir);
-    (ns > 0.0).then(|| SUN_INTENSITY * ns)
+    (ns > 0.0).then_some(SUN_INTENSITY * ns)
 }
 
 /// The Blinn-Phong term of a light from unit direction `l` with mirror-image `strength`.

@@ -11,7 +11,7 @@ use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Grid cell size, metres.
-const CELL_M: f64 = 1.0;
+pub const CELL_M: f64 = 1.0;
 /// Smallest reach of a lamp in the grid's lamp lists, metres: covers its ceiling panel.
 const LAMP_CELL_REACH_M: f64 = 0.5;
 

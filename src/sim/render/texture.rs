@@ -110,6 +110,7 @@ fn scale(c: [f32; 3], k: f32) -> [f32; 3] {
 
 impl MaterialR {
     /// The Blinn-Phong lobe `nh^shininess` for `nh` = cos of the normal–half-vector angle.
+    #[inline]
     pub fn lobe(&self, nh: f64) -> f64 {
         match self.shininess_int {
             Some(e) => powi(nh, e),
