@@ -47,8 +47,10 @@ fn change_of(was: CellState, now: CellState) -> Option<ChangeKind> {
 
 impl ChangeTracker {
     /// Makes the grid's current known states the reference (a stored map adopted, or the grid
-    /// re-rendered after its poses moved). Pending cells are dropped; reported changes stay.
-    pub fn rebase(&mut self, grid: &DynamicGrid) {
+    /// re-rendered after its poses moved). Pending and just-settled cells are dropped; reported
+    /// changes stay.
+    pub fn rebase(&mut self, grid: &mut DynamicGrid) {
+        grid.take_settled();
         self.reference.clear();
         self.changed.clear();
         grid.for_each_observed(|c, s, _| {
@@ -264,7 +266,7 @@ mod tests {
             let scan = scan_room(&room, &p, 361, 270f64.to_radians(), 20.0, 0.0, k);
             grid.insert_scan(&p, &scan, None, k as f64);
         }
-        tracker.rebase(&grid);
+        tracker.rebase(&mut grid);
         assert!(tracker.reference_len() > 1000);
         assert!(tracker.reported().is_empty());
         let settled = grid.take_settled();

@@ -360,8 +360,7 @@ impl Session {
     /// Makes the current cell states the reference for change detection (§8); changes
     /// reported so far stay reported.
     pub fn take_reference_snapshot(&mut self) {
-        self.grid.take_settled();
-        self.changes.rebase(&self.grid);
+        self.changes.rebase(&mut self.grid);
     }
 
     /// Every change detected so far (map regions that were removed or appeared).
@@ -592,8 +591,7 @@ impl Session {
             })
             .collect();
         render_keyframes(&mut self.grid, &keyframes);
-        self.grid.take_settled();
-        self.changes.rebase(&self.grid);
+        self.changes.rebase(&mut self.grid);
         let mut closer = LoopCloser::new();
         for i in 0..n_ref {
             let linked = closer.add_keyframe(&keyframes[..=i], None).and_then(|()| {
