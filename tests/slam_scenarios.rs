@@ -72,17 +72,25 @@ fn static_route_is_mapped_to_a_few_centimetres_without_false_kidnaps() {
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
 
-/// Issue 5's kidnap target. Fails today (seed 4, 1 Hz): 1 of 3 kidnaps detected in time and
-/// none recovered, because a kidnap between two places of the same corridor leaves the scan fit
-/// high. `cargo test --release --test slam_scenarios -- --ignored` runs it.
-#[test]
-#[ignore = "kidnap detection and recovery in corridors miss the target (issue 5)"]
-fn every_kidnap_is_detected_and_recovered() {
-    let s = run(ScenarioKind::Kidnap, 4, "dik", true);
+/// Issue 5's kidnap target: all three carries (one along the same corridor, where the scan fit
+/// stays high) detected within 5 frames and recovered within 30.
+fn assert_every_kidnap_is_handled(camera: bool) {
+    let s = run(ScenarioKind::Kidnap, 4, "dik", camera);
     let k = &s.kidnaps;
     assert_eq!(k.kidnaps, 3);
     assert_eq!(k.detected_in_time, 3, "{k:?}");
     assert_eq!(k.recovered_in_time, 3, "{k:?}");
+    assert_eq!(k.false_alarms, 0, "{k:?}");
+}
+
+#[test]
+fn every_kidnap_is_detected_and_recovered_with_lidar_only() {
+    assert_every_kidnap_is_handled(false);
+}
+
+#[test]
+fn every_kidnap_is_detected_and_recovered_with_the_camera() {
+    assert_every_kidnap_is_handled(true);
 }
 
 #[test]

@@ -1,9 +1,12 @@
 //! Scoring one run against a simulator's truth: the base trajectory's ATE, the kidnaps and the
-//! detected changes, all compared in the truth's frame after one SE(3) alignment.
+//! detected changes, all compared in the truth's frame after one SE(3) alignment. The alignment
+//! and the ATE use the frames the engine vouched for (not flagged kidnapped): a pose the engine
+//! itself calls lost says nothing about its map frame, and tens of metres off it would tilt the
+//! alignment of every other frame.
 
 use super::{
-    Alignment, AteOptions, ChangeScore, EngineFrame, EvalError, KidnapCriteria, KidnapScore,
-    PlanarPoint, Trajectory, ate, score_changes,
+    Alignment, AssociationOptions, ChangeScore, EngineFrame, EvalError, KidnapCriteria,
+    KidnapScore, Matched, PlanarPoint, Relation, Trajectory, associate, ate_matched, score_changes,
 };
 use crate::geometry::{Pose2, Pose3};
 use std::collections::BTreeMap;
@@ -31,6 +34,7 @@ pub struct ScenarioTruthPoints<'a> {
 /// ATE, kidnap and change scores of one run.
 #[derive(Debug, Clone)]
 pub struct ScenarioScore {
+    /// ATE RMSE over the frames not flagged kidnapped.
     pub ate_rmse_m: f64,
     pub kidnaps: KidnapScore,
     pub changes: ChangeScore,
@@ -48,20 +52,50 @@ pub fn score_scenario(
     truth: &ScenarioTruthPoints<'_>,
     criteria: &KidnapCriteria,
 ) -> Result<ScenarioScore, EvalError> {
-    let a = ate(
+    let matched = associate(
         run.base_truth,
         run.base_estimate,
-        &AteOptions {
-            alignment: Alignment::Se3,
-            ..AteOptions::default()
-        },
+        &AssociationOptions::default(),
     )?;
-    let by_stamp: BTreeMap<u64, (Pose2, Pose2)> = a
-        .aligned
+    let flagged: std::collections::BTreeSet<u64> = run
+        .frames
+        .iter()
+        .filter(|f| f.1)
+        .map(|f| f.0.to_bits())
+        .collect();
+    let vouched = Matched {
+        gt: Vec::new(),
+        est: Vec::new(),
+    };
+    let vouched = matched
         .gt
         .iter()
-        .zip(&a.aligned.est)
-        .map(|(g, e)| (e.stamp.to_bits(), (planar(&g.pose), planar(&e.pose))))
+        .zip(&matched.est)
+        .filter(|(_, e)| !flagged.contains(&e.stamp.to_bits()))
+        .fold(vouched, |mut m, (g, e)| {
+            m.gt.push(*g);
+            m.est.push(*e);
+            m
+        });
+    let a = ate_matched(
+        if vouched.len() >= 3 {
+            vouched
+        } else {
+            matched.clone()
+        },
+        Alignment::Se3,
+        Relation::Translation,
+    )?;
+    let by_stamp: BTreeMap<u64, (Pose2, Pose2)> = matched
+        .gt
+        .iter()
+        .zip(&matched.est)
+        .map(|(g, e)| {
+            (
+                e.stamp.to_bits(),
+                (planar(&g.pose), planar(&a.transform.apply(e).pose)),
+            )
+        })
         .collect();
     let (mut gt, mut engine) = (Vec::new(), Vec::new());
     for &(stamp, kidnap_flag) in run.frames {
@@ -94,4 +128,47 @@ pub fn score_scenario(
         kidnaps,
         changes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_flagged_kidnapped_do_not_tilt_the_alignment() {
+        let truth: Vec<(f64, Pose2)> = (0..21)
+            .map(|i| (f64::from(i), Pose2::new(f64::from(i), 0.0, 0.0)))
+            .collect();
+        let lost = |i: usize| (10..13).contains(&i);
+        let estimate: Vec<(f64, Pose2)> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, p))| {
+                let off = if lost(i) { 30.0 } else { 0.0 };
+                (t, Pose2::new(p.x, p.y + off, 0.0))
+            })
+            .collect();
+        let frames: Vec<(f64, bool)> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, _))| (t, lost(i)))
+            .collect();
+        let s = score_scenario(
+            &ScenarioRun {
+                base_truth: &Trajectory::from_planar(truth),
+                base_estimate: &Trajectory::from_planar(estimate),
+                frames: &frames,
+                detected_changes: &[],
+            },
+            &ScenarioTruthPoints {
+                kidnap_frames: &[10],
+                changed_objects: &[],
+            },
+            &KidnapCriteria::default(),
+        )
+        .unwrap();
+        assert!(s.ate_rmse_m < 1e-9, "ATE {}", s.ate_rmse_m);
+        assert_eq!(s.kidnaps.detected_in_time, 1);
+        assert_eq!(s.kidnaps.outcomes[0].recover_delay_frames, Some(3));
+    }
 }

@@ -103,6 +103,17 @@ pub struct KidnapConfig {
     pub bad_frames: usize,
     /// K_lost: consecutive frames without odometry that make a kidnap.
     pub lost_frames: usize,
+    /// A frame whose scan-to-map match explains less than this of the scan is doubtful, and
+    /// the keyframes of the whole map are searched for a place that explains it better.
+    pub doubt_score: f64,
+    /// How much more of the scan (fraction of beams) a verified place elsewhere must explain.
+    pub elsewhere_margin: f64,
+    /// Consecutive doubtful frames whose places elsewhere agree (moved by odometry) that make a
+    /// kidnap: in a row of identical rooms the fit stays high at the wrong place.
+    pub elsewhere_frames: usize,
+    /// After a relocalisation the map and keyframes wait until the robot has moved this far
+    /// (m) without doubt, so that a wrong place (one of two identical rooms) is caught first.
+    pub probation_m: f64,
 }
 
 impl Default for KidnapConfig {
@@ -111,6 +122,10 @@ impl Default for KidnapConfig {
             gamma: 0.35,
             bad_frames: 3,
             lost_frames: 15,
+            doubt_score: 0.85,
+            elsewhere_margin: 0.15,
+            elsewhere_frames: 2,
+            probation_m: 4.0,
         }
     }
 }
@@ -378,7 +393,12 @@ impl SessionConfig {
         }
         let k = &self.kidnap;
         probability("kidnap.gamma", k.gamma)?;
-        if k.bad_frames == 0 || k.lost_frames == 0 {
+        probability("kidnap.doubt_score", k.doubt_score)?;
+        probability("kidnap.elsewhere_margin", k.elsewhere_margin)?;
+        if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {
+            return Err(bad("kidnap.probation_m", "must be a non-negative distance"));
+        }
+        if k.bad_frames == 0 || k.lost_frames == 0 || k.elsewhere_frames == 0 {
             return Err(bad("kidnap.bad_frames", "frame counts must be at least 1"));
         }
         let c = &self.changes;

@@ -1,6 +1,7 @@
 //! §10 kidnap detection on the un-normalised fit score, odometry loss, or a client flag.
 
 use super::config::KidnapConfig;
+use crate::geometry::Pose2;
 
 /// Why a kidnap was declared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -9,14 +10,22 @@ pub enum KidnapCause {
     BadFit,
     OdometryLost,
     ClientFlag,
+    /// Another place of the map explains the scan clearly better, frame after frame.
+    BetterPlaceElsewhere,
 }
 
-/// Counts consecutive bad-fit and lost-odometry frames.
+/// Counts consecutive bad-fit and lost-odometry frames, and places elsewhere that agree.
 #[derive(Debug, Clone, Default)]
 pub struct KidnapDetector {
     bad_streak: usize,
     lost_streak: usize,
+    /// The last place elsewhere with the estimate it was found at, and how many in a row agree.
+    elsewhere: Option<(Pose2, Pose2, usize)>,
 }
+
+/// Two places found on consecutive frames agree when each moved like the estimate did.
+const AGREE_M: f64 = 0.3;
+const AGREE_RAD: f64 = 0.17;
 
 impl KidnapDetector {
     /// Feeds one frame: `best_score` is s_t (`None` for a frame skipped by the start-up rule,
@@ -48,6 +57,46 @@ impl KidnapDetector {
         }
     }
 
+    /// Feeds the verified place elsewhere that beat the estimate on this frame (`None` when
+    /// there was none): a kidnap once `elsewhere_frames` consecutive ones moved as the estimate.
+    pub fn update_elsewhere(
+        &mut self,
+        config: &KidnapConfig,
+        estimate: &Pose2,
+        place: Option<&Pose2>,
+    ) -> Option<KidnapCause> {
+        let Some(place) = place else {
+            self.elsewhere = None;
+            return None;
+        };
+        let count = match self.elsewhere {
+            Some((last_estimate, last_place, n)) => {
+                let moved = last_estimate.between(estimate);
+                let predicted = last_place.compose(&moved);
+                let d = predicted.between(place);
+                if d.x.hypot(d.y) <= AGREE_M && d.theta.abs() <= AGREE_RAD {
+                    n + 1
+                } else {
+                    1
+                }
+            }
+            None => 1,
+        };
+        self.elsewhere = Some((*estimate, *place, count));
+        (count >= config.elsewhere_frames).then_some(KidnapCause::BetterPlaceElsewhere)
+    }
+
+    /// Whether a place elsewhere is pending confirmation.
+    pub fn elsewhere_pending(&self) -> bool {
+        self.elsewhere.is_some()
+    }
+
+    /// Whether the last scored frames fit badly: the pose is suspect, so the map and the
+    /// keyframes must not learn from it until the fit recovers or a kidnap is declared.
+    pub fn suspect(&self) -> bool {
+        self.bad_streak > 0 || self.elsewhere.is_some()
+    }
+
     /// Starts counting afresh (after a kidnap has been handled).
     pub fn reset(&mut self) {
         *self = Self::default();
@@ -69,6 +118,45 @@ mod tests {
         assert_eq!(d.update(&cfg, None, true), None);
         assert_eq!(d.update(&cfg, Some(0.1), true), None);
         assert_eq!(d.update(&cfg, Some(0.1), true), Some(KidnapCause::BadFit));
+    }
+
+    #[test]
+    fn places_elsewhere_that_move_with_the_estimate_make_a_kidnap() {
+        let cfg = KidnapConfig::default();
+        let mut d = KidnapDetector::default();
+        let step = Pose2::new(0.4, 0.0, 0.1);
+        let (mut est, mut place) = (Pose2::new(20.0, 0.0, 0.0), Pose2::new(5.0, 0.0, 0.0));
+        assert_eq!(d.update_elsewhere(&cfg, &est, Some(&place)), None);
+        assert!(d.suspect());
+        est = est.compose(&step);
+        place = place.compose(&step);
+        assert_eq!(
+            d.update_elsewhere(&cfg, &est, Some(&place)),
+            Some(KidnapCause::BetterPlaceElsewhere)
+        );
+    }
+
+    #[test]
+    fn places_elsewhere_that_disagree_or_lapse_do_not() {
+        let cfg = KidnapConfig::default();
+        let mut d = KidnapDetector::default();
+        let est = Pose2::new(20.0, 0.0, 0.0);
+        assert_eq!(
+            d.update_elsewhere(&cfg, &est, Some(&Pose2::new(5.0, 0.0, 0.0))),
+            None
+        );
+        // A different place on the next frame starts the count again.
+        assert_eq!(
+            d.update_elsewhere(&cfg, &est, Some(&Pose2::new(9.0, 3.0, 0.0))),
+            None
+        );
+        // A frame without one forgets the pending place.
+        assert_eq!(d.update_elsewhere(&cfg, &est, None), None);
+        assert!(!d.suspect());
+        assert_eq!(
+            d.update_elsewhere(&cfg, &est, Some(&Pose2::new(9.0, 3.0, 0.0))),
+            None
+        );
     }
 
     #[test]

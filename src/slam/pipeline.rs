@@ -95,6 +95,8 @@ pub struct FrameResult {
     #[serde(skip)]
     pub camera_pose: Pose3,
     pub status: TrackingStatus,
+    /// §10 fit score s_t of the best particle in [0, 1]; `None` when the frame was not scored.
+    pub fit_score: Option<f64>,
     pub events: Vec<Event>,
     pub timings: Vec<StageTiming>,
 }
@@ -129,25 +131,27 @@ struct Relocalisation {
     reference: Option<usize>,
     keyframe: usize,
     pose: Pose2,
+    /// Fraction of the scan the verifying match explains.
+    score: f64,
 }
 
 /// The best verified place if it explains at least `min_score` of the scan and no other place
 /// (over 2 m away, or in another map) comes within 0.1 of it: in a corridor, several places fit
 /// and none may be trusted (the §11 distinctiveness test, on verified scores).
-fn distinct_best(verified: Vec<(f64, Relocalisation)>, min_score: f64) -> Option<Relocalisation> {
+fn distinct_best(verified: Vec<Relocalisation>, min_score: f64) -> Option<Relocalisation> {
     let (i, best) = verified
         .iter()
         .enumerate()
-        .max_by(|a, b| a.1.0.total_cmp(&b.1.0).then(b.0.cmp(&a.0)))?;
-    let rival = verified.iter().enumerate().any(|(j, (score, r))| {
+        .max_by(|a, b| a.1.score.total_cmp(&b.1.score).then(b.0.cmp(&a.0)))?;
+    let rival = verified.iter().enumerate().any(|(j, r)| {
         j != i
-            && *score > best.0 - 0.1
-            && (r.reference != best.1.reference || r.pose.distance(&best.1.pose) > 2.0)
+            && r.score > best.score - 0.1
+            && (r.reference != best.reference || r.pose.distance(&best.pose) > 2.0)
     });
-    if best.0 < min_score || rival {
+    if best.score < min_score || rival {
         return None;
     }
-    verified.into_iter().nth(i).map(|v| v.1)
+    verified.into_iter().nth(i)
 }
 
 /// The planar measurement of one frame: a lidar scan, or the virtual scan of its depth image.
@@ -196,6 +200,8 @@ pub struct Session {
     kidnap: KidnapDetector,
     kidnapped: bool,
     client_kidnap_flag: bool,
+    /// Distance still to go after a relocalisation before the map learns again.
+    probation_left_m: f64,
     keyframes: Vec<Keyframe>,
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
@@ -283,6 +289,7 @@ impl Session {
             kidnap: KidnapDetector::default(),
             kidnapped: false,
             client_kidnap_flag: false,
+            probation_left_m: 0.0,
             keyframes: Vec::new(),
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
@@ -473,12 +480,14 @@ impl Session {
     }
 
     /// §11: ranks keyframes by scan descriptor (and signature, with a camera), and verifies the
-    /// best by scan matching. Searches the own map after a kidnap, the stored maps until one is
-    /// adopted. The best verified candidate wins.
+    /// best by scan matching. Searches the own map when `own` (after or while doubting a kidnap),
+    /// the stored maps when `stored`. The best distinct verified candidate wins.
     fn relocalise(
         &self,
         meas: &Measurement,
         signature: Option<&Signature>,
+        own: bool,
+        stored: bool,
     ) -> Option<Relocalisation> {
         let query = scan_points(&meas.scan, &meas.mount);
         if query.len() < 20 {
@@ -487,7 +496,7 @@ impl Session {
         let desc = ScanDescriptor::from_scan(&meas.scan, meas.mount);
         let kcfg = &self.config.keyframes;
         let min_score = (kcfg.verify_min_score + 0.1).min(0.95);
-        let mut verified: Vec<(f64, Relocalisation)> = Vec::new();
+        let mut verified: Vec<Relocalisation> = Vec::new();
         let mut consider =
             |reference: Option<usize>, keyframes: &[Keyframe], index: &PlaceIndex| {
                 let mut tries: Vec<(Candidate, SearchWindow)> = index
@@ -512,26 +521,39 @@ impl Session {
                         &window,
                         &self.verifier,
                     ) {
-                        verified.push((
-                            m.score,
-                            Relocalisation {
-                                reference,
-                                keyframe: c.keyframe,
-                                pose: m.pose,
-                            },
-                        ));
+                        verified.push(Relocalisation {
+                            reference,
+                            keyframe: c.keyframe,
+                            pose: m.pose,
+                            score: m.score,
+                        });
                     }
                 }
             };
-        if self.kidnapped && !self.keyframes.is_empty() {
+        if own && !self.keyframes.is_empty() {
             consider(None, &self.keyframes, &self.place_index);
         }
-        if self.wants_reference() {
+        if stored {
             for (i, r) in self.references.iter().enumerate() {
                 consider(Some(i), &r.map.keyframes, &r.index);
             }
         }
         distinct_best(verified, min_score)
+    }
+
+    /// A verified place of the own map, over 2 m or 30° from the estimate, that explains the
+    /// scan at least `elsewhere_margin` better than the estimate's `current` match does.
+    fn place_elsewhere(
+        &self,
+        meas: &Measurement,
+        signature: Option<&Signature>,
+        current: Option<f64>,
+    ) -> Option<Relocalisation> {
+        let r = self.relocalise(meas, signature, true, false)?;
+        let d = self.pose.between(&r.pose);
+        let far = d.x.hypot(d.y) > 2.0 || d.theta.abs() > 30f64.to_radians();
+        let better = r.score >= current.unwrap_or(0.0) + self.config.kidnap.elsewhere_margin;
+        (far && better).then_some(r)
     }
 
     /// Puts the robot at a verified place: re-seeds the particles there (§11 step 3, tight,
@@ -556,6 +578,7 @@ impl Session {
         self.field = None;
         self.kidnapped = false;
         self.kidnap.reset();
+        self.probation_left_m = self.config.kidnap.probation_m;
         Event::Relocalised {
             stamp,
             map_id: self.adopted.clone(),
@@ -764,6 +787,7 @@ impl Session {
         let mut estimate = filter.estimate();
         timer.lap("correct");
 
+        let mut match_score = None;
         if self.config.stages.scan_refinement
             && !first
             && !self.kidnapped
@@ -775,7 +799,9 @@ impl Session {
                 .update(&self.keyframes, r.submap_keyframes, &self.matcher);
             let query = scan_points(&m.scan, &m.mount);
             let window = SearchWindow::new(r.window_xy_m, r.window_theta_rad);
-            if let Some(m) = self.local_map.register(&query, &estimate, &window)
+            let registered = self.local_map.register(&query, &estimate, &window);
+            match_score = registered.as_ref().map(|m| m.score);
+            if let Some(m) = registered
                 && m.score >= r.min_score
             {
                 filter.shift(&estimate, &m.pose);
@@ -790,10 +816,25 @@ impl Session {
         timer.lap("refine");
 
         let mut kidnap_now = None;
+        let mut signature = None;
+        let mut elsewhere = None;
         if self.config.stages.kidnap_recovery && !self.kidnapped {
             kidnap_now = self
                 .kidnap
                 .update(&self.config.kidnap, best_score, odometry_ok);
+            if let Some(m) = &meas
+                && kidnap_now.is_none()
+            {
+                let current = match_score.or(best_score);
+                if current.is_some_and(|c| c < self.config.kidnap.doubt_score) {
+                    signature = self.signature(&frame);
+                    elsewhere = self.place_elsewhere(m, signature.as_ref(), current);
+                }
+                let place = elsewhere.as_ref().map(|r| r.pose);
+                kidnap_now =
+                    self.kidnap
+                        .update_elsewhere(&self.config.kidnap, &self.pose, place.as_ref());
+            }
             if self.client_kidnap_flag {
                 kidnap_now = Some(KidnapCause::ClientFlag);
             }
@@ -806,20 +847,41 @@ impl Session {
         }
         timer.lap("kidnap");
 
-        let mut signature = None;
         let mut relocalised = false;
+        if kidnap_now == Some(KidnapCause::BetterPlaceElsewhere)
+            && let Some(r) = elsewhere
+        {
+            events.push(self.apply_relocalisation(r, stamp));
+            relocalised = true;
+        }
         let searching = (self.kidnapped && self.config.stages.kidnap_recovery)
             || (self.wants_reference() && self.frames % 2 == 0);
         if searching && let Some(m) = &meas {
-            signature = self.signature(&frame);
-            if let Some(r) = self.relocalise(m, signature.as_ref()) {
+            if signature.is_none() {
+                signature = self.signature(&frame);
+            }
+            if let Some(r) = self.relocalise(
+                m,
+                signature.as_ref(),
+                self.kidnapped,
+                self.wants_reference(),
+            ) {
                 events.push(self.apply_relocalisation(r, stamp));
                 relocalised = true;
             }
         }
         timer.lap("relocalise");
 
+        let suspect = self.config.stages.kidnap_recovery && self.kidnap.suspect();
+        if !suspect
+            && !relocalised
+            && let Some(d) = &delta
+        {
+            self.probation_left_m = (self.probation_left_m - d.x.hypot(d.y)).max(0.0);
+        }
+        let suspect = suspect || self.probation_left_m > 0.0;
         let may_update = !self.kidnapped
+            && !suspect
             && odometry_ok
             && (first || n_eff > particles / 4.0 || self.config.stages.scan_refinement);
         if let Some(m) = &meas
@@ -843,6 +905,7 @@ impl Session {
         let mut keyframe_added = false;
         if let Some(m) = &meas
             && !self.kidnapped
+            && !suspect
             && mapping
             && (self.keyframes.is_empty() || self.link_from.is_some())
         {
@@ -920,6 +983,7 @@ impl Session {
             pose: self.pose,
             camera_pose: self.config.sensors.camera_mount.camera_pose(&self.pose),
             status: self.status,
+            fit_score: best_score,
             events,
             timings: timer.out,
         })
