@@ -108,6 +108,9 @@ pub struct KidnapConfig {
     pub doubt_score: f64,
     /// How much more of the scan (fraction of beams) a verified place elsewhere must explain.
     pub elsewhere_margin: f64,
+    /// The least of the scan a place elsewhere must explain: on the aces log, a reversed,
+    /// self-similar corridor 7 m away explained 0.84 for three frames while the estimate was right.
+    pub elsewhere_min_score: f64,
     /// Consecutive doubtful frames whose places elsewhere agree (moved by odometry) that make a
     /// kidnap: in a row of identical rooms the fit stays high at the wrong place.
     pub elsewhere_frames: usize,
@@ -124,7 +127,8 @@ impl Default for KidnapConfig {
             lost_frames: 15,
             doubt_score: 0.85,
             elsewhere_margin: 0.15,
-            elsewhere_frames: 2,
+            elsewhere_min_score: 0.9,
+            elsewhere_frames: 3,
             probation_m: 4.0,
         }
     }
@@ -395,6 +399,7 @@ impl SessionConfig {
         probability("kidnap.gamma", k.gamma)?;
         probability("kidnap.doubt_score", k.doubt_score)?;
         probability("kidnap.elsewhere_margin", k.elsewhere_margin)?;
+        probability("kidnap.elsewhere_min_score", k.elsewhere_min_score)?;
         if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {
             return Err(bad("kidnap.probation_m", "must be a non-negative distance"));
         }

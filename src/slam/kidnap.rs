@@ -86,15 +86,11 @@ impl KidnapDetector {
         (count >= config.elsewhere_frames).then_some(KidnapCause::BetterPlaceElsewhere)
     }
 
-    /// Whether a place elsewhere is pending confirmation.
-    pub fn elsewhere_pending(&self) -> bool {
-        self.elsewhere.is_some()
-    }
-
-    /// Whether the last scored frames fit badly: the pose is suspect, so the map and the
-    /// keyframes must not learn from it until the fit recovers or a kidnap is declared.
+    /// Whether a place elsewhere is pending: the pose is suspect, so the map and the keyframes
+    /// must not learn from it until the doubt clears or a kidnap is declared. (A bad fit alone
+    /// is no reason: a robot entering unmapped space fits badly too, and must map it.)
     pub fn suspect(&self) -> bool {
-        self.bad_streak > 0 || self.elsewhere.is_some()
+        self.elsewhere.is_some()
     }
 
     /// Starts counting afresh (after a kidnap has been handled).
@@ -126,10 +122,12 @@ mod tests {
         let mut d = KidnapDetector::default();
         let step = Pose2::new(0.4, 0.0, 0.1);
         let (mut est, mut place) = (Pose2::new(20.0, 0.0, 0.0), Pose2::new(5.0, 0.0, 0.0));
-        assert_eq!(d.update_elsewhere(&cfg, &est, Some(&place)), None);
-        assert!(d.suspect());
-        est = est.compose(&step);
-        place = place.compose(&step);
+        for _ in 1..cfg.elsewhere_frames {
+            assert_eq!(d.update_elsewhere(&cfg, &est, Some(&place)), None);
+            assert!(d.suspect());
+            est = est.compose(&step);
+            place = place.compose(&step);
+        }
         assert_eq!(
             d.update_elsewhere(&cfg, &est, Some(&place)),
             Some(KidnapCause::BetterPlaceElsewhere)

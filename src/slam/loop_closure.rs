@@ -89,6 +89,14 @@ impl LoopCloser {
         Ok(())
     }
 
+    /// How far the newest keyframe may have drifted relative to keyframe `j`: 1 m plus 5 % of
+    /// the path between them, at most 8 m. A loop correction must lie within it; beyond, the
+    /// robot was carried.
+    pub fn drift_allowance_m(&self, j: usize) -> f64 {
+        let newest = self.path_m.last().copied().unwrap_or(0.0);
+        (1.0 + 0.05 * (newest - self.path_m.get(j).copied().unwrap_or(0.0))).min(8.0)
+    }
+
     /// Adds a fixed-strength link between two keyframes whose relative pose is known exactly
     /// (e.g. consecutive keyframes of a stored map).
     pub fn add_link(&mut self, from: usize, to: usize, d: Pose2) -> Result<(), PoseGraphError> {
@@ -117,9 +125,7 @@ impl LoopCloser {
         let newest = &keyframes[k];
         let limit = k.checked_sub(cfg.loop_min_gap)?;
         let path_k = self.path_m.get(k).copied().unwrap_or(0.0);
-        let radius = |j: usize| {
-            (1.0 + 0.05 * (path_k - self.path_m.get(j).copied().unwrap_or(0.0))).min(8.0)
-        };
+        let radius = |j: usize| self.drift_allowance_m(j);
         // Only keyframes at least 10 m of path back: nearer ones are the local map's business.
         let old_enough = |j: usize| path_k - self.path_m.get(j).copied().unwrap_or(0.0) > 10.0;
         let mut near: Vec<(f64, usize)> = (0..limit)

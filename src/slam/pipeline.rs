@@ -480,13 +480,13 @@ impl Session {
     }
 
     /// §11: ranks keyframes by scan descriptor (and signature, with a camera), and verifies the
-    /// best by scan matching. Searches the own map when `own` (after or while doubting a kidnap),
-    /// the stored maps when `stored`. The best distinct verified candidate wins.
+    /// best by scan matching. Searches the own keyframes that `own` allows (after or while
+    /// doubting a kidnap), the stored maps when `stored`. The best distinct verified one wins.
     fn relocalise(
         &self,
         meas: &Measurement,
         signature: Option<&Signature>,
-        own: bool,
+        own: Option<&dyn Fn(usize) -> bool>,
         stored: bool,
     ) -> Option<Relocalisation> {
         let query = scan_points(&meas.scan, &meas.mount);
@@ -497,62 +497,74 @@ impl Session {
         let kcfg = &self.config.keyframes;
         let min_score = (kcfg.verify_min_score + 0.1).min(0.95);
         let mut verified: Vec<Relocalisation> = Vec::new();
-        let mut consider =
-            |reference: Option<usize>, keyframes: &[Keyframe], index: &PlaceIndex| {
-                let mut tries: Vec<(Candidate, SearchWindow)> = index
-                    .rank(keyframes, &desc, |_| true, 3)
-                    .into_iter()
-                    .map(|c| (c, SearchWindow::new(1.5, 30f64.to_radians())))
-                    .collect();
-                if let Some(sig) = signature {
-                    tries.extend(
-                        rank_signatures(keyframes, sig, |_| true, kcfg.signature_min_sim, 2)
-                            .into_iter()
-                            .map(|c| (c, SearchWindow::new(1.5, 45f64.to_radians()))),
-                    );
+        let mut consider = |reference: Option<usize>,
+                            keyframes: &[Keyframe],
+                            index: &PlaceIndex,
+                            allowed: &dyn Fn(usize) -> bool| {
+            let mut tries: Vec<(Candidate, SearchWindow)> = index
+                .rank(keyframes, &desc, allowed, 3)
+                .into_iter()
+                .map(|c| (c, SearchWindow::new(1.5, 30f64.to_radians())))
+                .collect();
+            if let Some(sig) = signature {
+                tries.extend(
+                    rank_signatures(keyframes, sig, allowed, kcfg.signature_min_sim, 2)
+                        .into_iter()
+                        .map(|c| (c, SearchWindow::new(1.5, 45f64.to_radians()))),
+                );
+            }
+            for (c, window) in tries {
+                if let Some(m) = verify(
+                    keyframes,
+                    c.keyframe,
+                    2,
+                    &query,
+                    &c.guess,
+                    &window,
+                    &self.verifier,
+                ) {
+                    verified.push(Relocalisation {
+                        reference,
+                        keyframe: c.keyframe,
+                        pose: m.pose,
+                        score: m.score,
+                    });
                 }
-                for (c, window) in tries {
-                    if let Some(m) = verify(
-                        keyframes,
-                        c.keyframe,
-                        2,
-                        &query,
-                        &c.guess,
-                        &window,
-                        &self.verifier,
-                    ) {
-                        verified.push(Relocalisation {
-                            reference,
-                            keyframe: c.keyframe,
-                            pose: m.pose,
-                            score: m.score,
-                        });
-                    }
-                }
-            };
-        if own && !self.keyframes.is_empty() {
-            consider(None, &self.keyframes, &self.place_index);
+            }
+        };
+        if let Some(allowed) = own
+            && !self.keyframes.is_empty()
+        {
+            consider(None, &self.keyframes, &self.place_index, allowed);
         }
         if stored {
             for (i, r) in self.references.iter().enumerate() {
-                consider(Some(i), &r.map.keyframes, &r.index);
+                consider(Some(i), &r.map.keyframes, &r.index, &|_| true);
             }
         }
         distinct_best(verified, min_score)
     }
 
-    /// A verified place of the own map, over 2 m or 30° from the estimate, that explains the
-    /// scan at least `elsewhere_margin` better than the estimate's `current` match does.
+    /// A verified place of the own map, farther from the estimate than its keyframe's drift
+    /// allowance (nearer, it is a loop to close), that explains at least `elsewhere_min_score`
+    /// of the scan and `elsewhere_margin` more than the estimate's `current` match does.
     fn place_elsewhere(
         &self,
         meas: &Measurement,
         signature: Option<&Signature>,
         current: Option<f64>,
     ) -> Option<Relocalisation> {
-        let r = self.relocalise(meas, signature, true, false)?;
-        let d = self.pose.between(&r.pose);
-        let far = d.x.hypot(d.y) > 2.0 || d.theta.abs() > 30f64.to_radians();
-        let better = r.score >= current.unwrap_or(0.0) + self.config.kidnap.elsewhere_margin;
+        // Keyframes within their drift allowance are the loop closer's business.
+        let eligible = |j: usize| {
+            self.keyframes.get(j).is_some_and(|k| {
+                k.pose.distance(&self.pose) > self.loop_closer.drift_allowance_m(j)
+            })
+        };
+        let r = self.relocalise(meas, signature, Some(&eligible), false)?;
+        let far = r.pose.distance(&self.pose) > self.loop_closer.drift_allowance_m(r.keyframe);
+        let k = &self.config.kidnap;
+        let better = r.score >= k.elsewhere_min_score
+            && r.score >= current.unwrap_or(0.0) + k.elsewhere_margin;
         (far && better).then_some(r)
     }
 
@@ -863,7 +875,7 @@ impl Session {
             if let Some(r) = self.relocalise(
                 m,
                 signature.as_ref(),
-                self.kidnapped,
+                self.kidnapped.then_some(&|_| true),
                 self.wants_reference(),
             ) {
                 events.push(self.apply_relocalisation(r, stamp));
