@@ -4,8 +4,8 @@
 //! 35 objects: 5 in the short passage, 14 in the long passage, 8 in the hall, 2 per corner.
 
 use super::world::{
-    Decal, Lamp, Material, Object, ObjectKind, Opening, OpeningKind, Pattern, Side, Wall, World,
-    Zone, ZoneKind,
+    Decal, Lamp, LightColors, Material, Object, ObjectKind, Opening, OpeningKind, Pattern, Side,
+    Wall, World, Zone, ZoneKind,
 };
 use std::collections::BTreeMap;
 
@@ -18,6 +18,7 @@ pub fn default_world() -> World {
         name: "dikslam default building".into(),
         ceiling_height_m: CEILING_M,
         ambient: 0.34,
+        light_colors: LightColors::default(),
         materials: materials(),
         zones: zones(),
         walls: Vec::new(),

@@ -55,7 +55,7 @@ pub use scenarios::{
     ChangeKind, Kidnap, LightingTruth, ObjectChange, Resolution, ScenarioKind, ScenarioTruth,
     SimOptions, SunSetting,
 };
-pub use world::World;
+pub use world::{LightColors, World};
 
 #[cfg(test)]
 mod tests;

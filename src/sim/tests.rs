@@ -60,6 +60,7 @@ fn room(floor_specular: f64, lamp_x: f64) -> World {
         name: "test room".into(),
         ceiling_height_m: 3.0,
         ambient: 0.3,
+        light_colors: LightColors::default(),
         materials,
         zones: vec![Zone {
             name: "room".into(),
@@ -207,7 +208,8 @@ fn sun_shadow_pixels_get_no_sun_and_a_sunless_scene_has_no_shadow() {
         .filter(|&i| with_sun.shadow[i] == 0 && with_sun.rgb[3 * i] > without.rgb[3 * i] + 40)
         .count();
     assert!(lit > 500, "{lit}");
-    // A shadow keeps its hue and loses intensity against the lit floor around it.
+    // A shadow loses intensity against the lit floor around it, and is bluer: it is lit by the
+    // bluish ambient alone, the floor beside it mostly by the warm sun.
     let mean = |idx: &mut dyn Iterator<Item = usize>| {
         let (mut s, mut n) = ([0.0; 3], 0.0);
         for i in idx {
@@ -229,6 +231,48 @@ fn sun_shadow_pixels_get_no_sun_and_a_sunless_scene_has_no_shadow() {
     let s = mean(&mut masked.iter().copied());
     let l = mean(&mut floor_lit.iter().copied());
     assert!(s.iter().sum::<f64>() < 0.7 * l.iter().sum::<f64>());
+    let ratio = |c: [f64; 3]| (c[1] / c[0], c[2] / c[0]);
+    let (rs, rl) = (ratio(s), ratio(l));
+    let [ambient, sun, _] = LightColors::default().normalised();
+    // Blue over red grows by at least half the tint ratio ambient/sun (the lit floor also
+    // gets ambient); green over red changes less than blue over red.
+    let tint_gain = (ambient[2] / ambient[0]) / (sun[2] / sun[0]);
+    assert!(
+        rs.1 / rl.1 > 1.0 + 0.5 * (tint_gain - 1.0) && (rs.0 / rl.0 - 1.0) < (rs.1 / rl.1 - 1.0),
+        "{rs:?} {rl:?}"
+    );
+}
+
+/// With white lights a shadow keeps the hue of the lit floor around it.
+#[test]
+fn white_lights_keep_a_shadows_hue() {
+    let mut world = room(0.0, 5.0);
+    world.light_colors = LightColors::WHITE;
+    let base = Pose2::new(2.0, 0.5, -0.5);
+    let render = |sun| {
+        Scenario::in_world(world.clone(), ScenarioKind::Static, &exact(sun, false))
+            .unwrap()
+            .render_view(0, &base)
+    };
+    let (with_sun, without) = (render(NOON), render(SunSetting::Off));
+    let mean = |pick: &dyn Fn(usize) -> bool| {
+        let (mut s, mut n) = ([0.0; 3], 0.0);
+        for i in (0..with_sun.shadow.len()).filter(|&i| pick(i)) {
+            for (acc, v) in s.iter_mut().zip(&with_sun.rgb[3 * i..3 * i + 3]) {
+                *acc += f64::from(*v);
+            }
+            n += 1.0;
+        }
+        assert!(n > 100.0, "{n}");
+        s.map(|v| v / n)
+    };
+    let s = mean(&|i| with_sun.shadow[i] > 0);
+    let l = mean(&|i| {
+        let px = &with_sun.rgb[3 * i..3 * i + 3];
+        with_sun.shadow[i] == 0
+            && px[0] > without.rgb[3 * i] + 40
+            && f64::from(px[1]) > 0.6 * f64::from(px[0])
+    });
     let ratio = |c: [f64; 3]| (c[1] / c[0], c[2] / c[0]);
     let (rs, rl) = (ratio(s), ratio(l));
     assert!(
@@ -277,7 +321,7 @@ fn highlights_are_the_specular_term_and_matte_floors_have_none() {
     for &i in &masked {
         for c in 0..3 {
             let (gv, mv) = (g.rgb[3 * i + c], m.rgb[3 * i + c]);
-            // +51 levels (the threshold) unless the channel clips at white.
+            // +51 levels (the threshold, on the tint's weakest channel) unless it clips.
             assert!(
                 gv == 255 || i32::from(gv) - i32::from(mv) >= 50,
                 "pixel {i}: {gv} vs {mv}"

@@ -14,6 +14,9 @@ pub struct World {
     pub ceiling_height_m: f64,
     /// Uniform light every surface receives, in the same units as lamp irradiance.
     pub ambient: f64,
+    /// Tints of the ambient, the sun and the lamps (default: bluish sky, warm sun, warm-white lamps).
+    #[serde(default)]
+    pub light_colors: LightColors,
     /// Materials by name; walls, zones, decals and objects refer to them.
     pub materials: BTreeMap<String, Material>,
     /// Named areas (rooms, passages, corners); the first zone containing a point owns it.
@@ -23,6 +26,46 @@ pub struct World {
     pub objects: Vec<Object>,
     /// Waypoints of the robot's route (x, y); the route drives them in order and back to the first.
     pub route: Vec<[f64; 2]>,
+}
+
+/// Relative RGB tints of the three kinds of light, against a daylight (6500 K) white balance.
+/// The renderer scales each to mean 1, so a tint sets the hue and the intensity the brightness.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LightColors {
+    /// Light from the sky and from inter-reflection that reaches every surface (~10 000 K).
+    pub ambient: [f64; 3],
+    /// Direct sunlight through the windows (~5500 K).
+    pub sun: [f64; 3],
+    /// The ceiling lamps (~5000 K, neutral to warm white).
+    pub lamps: [f64; 3],
+}
+
+impl Default for LightColors {
+    fn default() -> Self {
+        Self {
+            ambient: [0.90, 0.97, 1.13],
+            sun: [1.07, 1.00, 0.93],
+            lamps: [1.11, 0.99, 0.90],
+        }
+    }
+}
+
+impl LightColors {
+    /// All three white: the lights of worlds before tints existed.
+    pub const WHITE: LightColors = LightColors {
+        ambient: [1.0; 3],
+        sun: [1.0; 3],
+        lamps: [1.0; 3],
+    };
+
+    /// The three tints each scaled to mean 1 (ambient, sun, lamps).
+    pub fn normalised(&self) -> [[f64; 3]; 3] {
+        [self.ambient, self.sun, self.lamps].map(|t| {
+            let mean = (t[0] + t[1] + t[2]) / 3.0;
+            t.map(|c| c / mean)
+        })
+    }
 }
 
 /// How a surface looks: colour, procedural pattern and gloss.
@@ -272,6 +315,14 @@ impl World {
         }
         if !(self.ambient.is_finite() && self.ambient >= 0.0) {
             return bad("ambient must be a non-negative number".into());
+        }
+        let c = &self.light_colors;
+        for (name, t) in [("ambient", c.ambient), ("sun", c.sun), ("lamps", c.lamps)] {
+            if !(finite(&t) && t.iter().all(|&v| v >= 0.0) && t.iter().sum::<f64>() > 0.0) {
+                return bad(format!(
+                    "light_colors.{name}: needs three finite non-negative numbers, not all 0"
+                ));
+            }
         }
         let known = |name: &str, what: &str| -> Result<(), SimError> {
             if self.materials.contains_key(name) {

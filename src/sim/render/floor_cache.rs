@@ -8,7 +8,8 @@
 //! (a corner of its outline) poking into a square without covering a corner, or a sliver
 //! narrower than the spacing (the thinnest occluders, table legs, are 5 cm across).
 //!
-//! Each lattice point also keeps the direct light it receives and the light blocked from it.
+//! Each lattice point also keeps the direct light it receives (from the lamps and from the
+//! sun, which are tinted differently) and the light blocked from it.
 //! Where the four corners agree on every light, a pixel interpolates those bilinearly instead
 //! of summing the lamps (the diffuse light is smooth there: no edge crosses the square).
 //!
@@ -27,8 +28,8 @@ const PER_CELL: usize = (CELL_M / SPACING_M) as usize;
 const SIDE: usize = PER_CELL + 1;
 /// Lamps per cell whose answers fit in a word (2 bits each after the sun's, plus a valid bit).
 pub const MAX_SLOTS: usize = 30;
-/// Most tiles kept before the cache starts over (each is `SIDE²` words and light pairs,
-/// ~17 KB, so at most ~18 MB; the default world's floor is well within it).
+/// Most tiles kept before the cache starts over (each is `SIDE²` words and light triples,
+/// ~22 KB, so at most ~23 MB; the default world's floor is well within it).
 const MAX_TILES: usize = 1024;
 /// Set in a word whose answers have been worked out.
 const VALID: u64 = 1 << 63;
@@ -90,7 +91,7 @@ fn decode(code: u64) -> Option<Path> {
 #[derive(Debug, Clone, Copy)]
 pub struct Lookup {
     pub known: Known,
-    pub light: Option<[f64; 2]>,
+    pub light: Option<[f64; 3]>,
 }
 
 impl Lookup {
@@ -101,11 +102,12 @@ impl Lookup {
     };
 }
 
-/// The lattice points of one grid cell: answers, and direct light received and blocked.
+/// The lattice points of one grid cell: answers, and direct light received from the lamps,
+/// received from the sun, and blocked.
 #[derive(Debug, Clone)]
 struct Tile {
     words: Box<[u64]>,
-    light: Box<[[f32; 2]]>,
+    light: Box<[[f32; 3]]>,
 }
 
 /// The lattice answers for one scene and one set of lights, per world grid cell.
@@ -158,7 +160,7 @@ impl FloorCache {
             }
             self.tiles[cell] = Some(Tile {
                 words: vec![0; SIDE * SIDE].into_boxed_slice(),
-                light: vec![[0.0; 2]; SIDE * SIDE].into_boxed_slice(),
+                light: vec![[0.0; 3]; SIDE * SIDE].into_boxed_slice(),
             });
             self.used += 1;
         }
@@ -166,7 +168,7 @@ impl FloorCache {
             return Lookup::NONE;
         };
         let mut words = [0u64; 4];
-        let mut light = [[0f32; 2]; 4];
+        let mut light = [[0f32; 3]; 4];
         for (k, (da, db)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
             let (a, b) = (ia + da, ib + db);
             let i = b * SIDE + a;
@@ -188,7 +190,7 @@ impl FloorCache {
                 (u - ia as f64).clamp(0.0, 1.0),
                 (v - ib as f64).clamp(0.0, 1.0),
             );
-            [0, 1].map(|j| {
+            [0, 1, 2].map(|j| {
                 let lo = f64::from(light[0][j]) * (1.0 - fu) + f64::from(light[1][j]) * fu;
                 let hi = f64::from(light[2][j]) * (1.0 - fu) + f64::from(light[3][j]) * fu;
                 lo * (1.0 - fv) + hi * fv
@@ -212,20 +214,21 @@ fn lattice_point(
     cell: usize,
     q: [f64; 2],
     scratch: &mut Scratch,
-) -> (u64, [f32; 2]) {
+) -> (u64, [f32; 3]) {
     const UP: [f64; 3] = [0.0, 0.0, 1.0];
     let origin = [q[0], q[1], ORIGIN_Z];
     let mut word = VALID;
-    let (mut received, mut blocked) = (0.0, 0.0);
-    let mut add = |path: Path, e: f64| match path {
-        Path::Lit => received += e,
-        Path::Occluded => blocked += e,
-        Path::NotReached => {}
-    };
+    // Received from the lamps, received from the sun, blocked.
+    let mut light = [0.0f64; 3];
     if let Some(sun) = &lights.sun {
         let path = sun_path(scene, origin, sun, scratch);
         word |= encode(path);
-        add(path, sun_term(sun, UP).unwrap_or(0.0));
+        let e = sun_term(sun, UP).unwrap_or(0.0);
+        match path {
+            Path::Lit => light[1] += e,
+            Path::Occluded => light[2] += e,
+            Path::NotReached => {}
+        }
     }
     if lights.lamps_on {
         // A point of a square is within a diagonal of each corner.
@@ -241,10 +244,15 @@ fn lattice_point(
             }
             let path = lamp_path_indexed(scene, li as usize, origin, scratch);
             word |= encode(path) << (2 + 2 * slot);
-            add(path, lamp_term(lamp, p, UP).map_or(0.0, |t| t.e));
+            let e = lamp_term(lamp, p, UP).map_or(0.0, |t| t.e);
+            match path {
+                Path::Lit => light[0] += e,
+                Path::Occluded => light[2] += e,
+                Path::NotReached => {}
+            }
         }
     }
-    (word, [received as f32, blocked as f32])
+    (word, light.map(|v| v as f32))
 }
 
 #[cfg(test)]

@@ -4,13 +4,13 @@
 
 use super::floor_cache::Known;
 use super::lighting::{
-    Lights, Path, SUN_SPECULAR, Shade, SurfacePoint, finish, lamp_term, specular,
+    Direct, Lights, Path, SUN_SPECULAR, Shade, SurfacePoint, finish, lamp_term, specular,
 };
 use super::scene::Scene;
 use super::texture::MaterialR;
 
 /// Shades floor point `sp` from the lattice's answers `known` and its interpolated direct light
-/// `light` (received, blocked).
+/// `light` (received from the lamps, received from the sun, blocked).
 pub fn shade_from_lattice(
     scene: &Scene,
     lighting: &Lights,
@@ -18,10 +18,9 @@ pub fn shade_from_lattice(
     mat: &MaterialR,
     albedo: [f32; 3],
     known: Known,
-    light: [f64; 2],
+    light: [f64; 3],
 ) -> Shade {
-    let received = scene.ambient + light[0];
-    let mut spec = 0.0f64;
+    let (mut spec_lamps, mut spec_sun) = (0.0f64, 0.0f64);
     if mat.specular > 0.0 {
         if lighting.lamps_on
             && let Some(cell) = scene.grid.cell_of(sp.p[0], sp.p[1])
@@ -31,15 +30,20 @@ pub fn shade_from_lattice(
                     continue;
                 }
                 if let Some(t) = lamp_term(&scene.lamps[li as usize], sp.p, sp.n) {
-                    spec += specular(mat, sp, t.l, t.spec);
+                    spec_lamps += specular(mat, sp, t.l, t.spec);
                 }
             }
         }
         if let Some(sun) = &lighting.sun
             && known.sun() == Some(Path::Lit)
         {
-            spec += specular(mat, sp, sun.dir, SUN_SPECULAR);
+            spec_sun = specular(mat, sp, sun.dir, SUN_SPECULAR);
         }
     }
-    finish(albedo, received, light[1], spec)
+    let direct = Direct {
+        lamps: light[0],
+        sun: light[1],
+        blocked: light[2],
+    };
+    finish(scene, albedo, direct, [spec_lamps, spec_sun])
 }

@@ -1,5 +1,7 @@
 //! Lighting: ambient, ceiling lamps and the sun through windows, with hard shadows (one shadow
-//! ray per light) and Blinn-Phong highlights, plus the ground-truth masks.
+//! ray per light) and Blinn-Phong highlights, plus the ground-truth masks. Each kind of light
+//! has its own tint (the world's `light_colors`): a shadow is lit by the bluish ambient alone,
+//! so it is darker and bluer than the sunlit or lamplit surface beside it, as in a real room.
 //!
 //! **Shadow mask.** A pixel is in the shadow mask when at least [`SHADOW_FRACTION`] of the
 //! direct light that would reach its surface point is blocked by an occluder. A light "would
@@ -12,9 +14,9 @@
 //! something standing in its way" — the dark patch beside a lit patch that the §3 filter hunts.
 //!
 //! **Highlight mask.** A pixel is in the highlight mask when the specular (Blinn-Phong) term it
-//! receives, added equally to all three channels on a 0–1 scale, is at least
-//! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels): a shift towards white that the §4 filter's
-//! dark channel sees.
+//! receives, added to all three channels on a 0–1 scale in its light's tint, is at least
+//! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels) in its weakest channel: a shift towards
+//! white that the §4 filter's dark channel sees.
 
 use super::floor_cache::Known;
 use super::scene::{LampR, Prim, Scene, Scratch, WallSurface};
@@ -397,9 +399,8 @@ pub fn shade(
         p[1] + n[1] * RAY_EPS,
         p[2] + n[2] * RAY_EPS,
     ];
-    let mut received = scene.ambient;
-    let mut blocked = 0.0;
-    let mut spec = 0.0f64;
+    let mut direct = Direct::default();
+    let (mut spec_lamps, mut spec_sun) = (0.0f64, 0.0f64);
     let glossy = mat.specular > 0.0;
     if lighting.lamps_on
         && let Some(cell) = scene.grid.cell_of(p[0], p[1])
@@ -413,12 +414,12 @@ pub fn shade(
                 .unwrap_or_else(|| lamp_path_indexed(scene, li as usize, origin, scratch));
             match path {
                 Path::Lit => {
-                    received += t.e;
+                    direct.lamps += t.e;
                     if glossy {
-                        spec += specular(mat, sp, t.l, t.spec);
+                        spec_lamps += specular(mat, sp, t.l, t.spec);
                     }
                 }
-                Path::Occluded => blocked += t.e,
+                Path::Occluded => direct.blocked += t.e,
                 Path::NotReached => {}
             }
         }
@@ -431,30 +432,43 @@ pub fn shade(
             .unwrap_or_else(|| sun_path(scene, origin, sun, scratch));
         match path {
             Path::Lit => {
-                received += e;
+                direct.sun += e;
                 if glossy {
-                    spec += specular(mat, sp, sun.dir, SUN_SPECULAR);
+                    spec_sun = specular(mat, sp, sun.dir, SUN_SPECULAR);
                 }
             }
-            Path::Occluded => blocked += e,
+            Path::Occluded => direct.blocked += e,
             Path::NotReached => {}
         }
     }
-    finish(albedo, received, blocked, spec)
+    finish(scene, albedo, direct, [spec_lamps, spec_sun])
 }
 
-/// The colour and mask bits from the light a point receives, the light blocked from it, and
-/// its specular term.
-pub fn finish(albedo: [f32; 3], received: f64, blocked: f64, spec: f64) -> Shade {
-    let total = received + blocked;
-    let shadow = total > 0.0 && blocked >= SHADOW_FRACTION * total;
-    let spec = spec as f32;
-    let e = received as f32;
-    let rgb = tone(albedo.map(|a| a * e));
+/// Direct light at a surface point (irradiance, ambient units): received from the lamps and
+/// from the sun, and blocked from it by occluders.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Direct {
+    pub lamps: f64,
+    pub sun: f64,
+    pub blocked: f64,
+}
+
+/// The colour and mask bits from the direct light a point receives and misses, and its
+/// specular terms of the lamps and of the sun. Each light is tinted by its colour.
+pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -> Shade {
+    let received = scene.ambient + direct.lamps + direct.sun;
+    let total = received + direct.blocked;
+    let shadow = total > 0.0 && direct.blocked >= SHADOW_FRACTION * total;
+    let t = &scene.tints;
+    let (a, l, s) = (scene.ambient as f32, direct.lamps as f32, direct.sun as f32);
+    let irradiance = [0, 1, 2].map(|c| a * t.ambient[c] + l * t.lamps[c] + s * t.sun[c]);
+    let rgb = tone([0, 1, 2].map(|c| albedo[c] * irradiance[c]));
+    let (sl, ss) = (spec[0] as f32, spec[1] as f32);
+    let gloss = [0, 1, 2].map(|c| sl * t.lamps[c] + ss * t.sun[c]);
     Shade {
-        rgb: rgb.map(|c| c + spec),
+        rgb: [0, 1, 2].map(|c| rgb[c] + gloss[c]),
         shadow,
-        highlight: spec >= HIGHLIGHT_THRESHOLD,
+        highlight: gloss[0].min(gloss[1]).min(gloss[2]) >= HIGHLIGHT_THRESHOLD,
     }
 }
 

@@ -7,7 +7,7 @@ use super::num::cell_index;
 use super::shadow_memo::LampMemo;
 use super::texture::MaterialR;
 use crate::sim::SimError;
-use crate::sim::world::{Object, ObjectKind, OpeningKind, Side, World};
+use crate::sim::world::{LightColors, Object, ObjectKind, OpeningKind, Side, World};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Grid cell size, metres.
@@ -157,6 +157,25 @@ pub struct LampR {
     pub range: f64,
 }
 
+/// The light tints of a scene, each of mean 1, as the renderer multiplies them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tints {
+    pub ambient: [f32; 3],
+    pub sun: [f32; 3],
+    pub lamps: [f32; 3],
+}
+
+impl From<&LightColors> for Tints {
+    fn from(c: &LightColors) -> Self {
+        let [ambient, sun, lamps] = c.normalised().map(|t| t.map(|v| v as f32));
+        Self {
+            ambient,
+            sun,
+            lamps,
+        }
+    }
+}
+
 /// The uniform grid: per cell, the primitives whose bounding box overlaps it, and the lamps
 /// whose range reaches it.
 #[derive(Debug, Clone)]
@@ -187,6 +206,8 @@ pub struct Scene {
     pub id: u64,
     pub ceiling: f64,
     pub ambient: f64,
+    /// The tints of the ambient, the sun and the lamps, each of mean 1.
+    pub tints: Tints,
     pub materials: Vec<MaterialR>,
     pub walls: Vec<WallR>,
     pub parts: Vec<PartR>,
@@ -333,6 +354,7 @@ impl Scene {
             id: NEXT_SCENE_ID.fetch_add(1, Ordering::Relaxed),
             ceiling: world.ceiling_height_m,
             ambient: world.ambient,
+            tints: Tints::from(&world.light_colors),
             materials,
             walls,
             parts,
