@@ -101,6 +101,10 @@ pub struct KidnapConfig {
     pub gamma: f64,
     /// K_k: consecutive bad-fit frames that make a kidnap.
     pub bad_frames: usize,
+    /// A frame's fit is judged only when this fraction of its beams ends in mapped space: a
+    /// robot looking into unmapped space (a narrow depth camera turning a corner) fits badly
+    /// without being lost.
+    pub min_known_fraction: f64,
     /// K_lost: consecutive frames without odometry that make a kidnap.
     pub lost_frames: usize,
     /// A frame whose scan-to-map match explains less than this of the scan is doubtful, and
@@ -124,6 +128,7 @@ impl Default for KidnapConfig {
         Self {
             gamma: 0.35,
             bad_frames: 3,
+            min_known_fraction: 0.5,
             lost_frames: 15,
             doubt_score: 0.85,
             elsewhere_margin: 0.15,
@@ -398,6 +403,7 @@ impl SessionConfig {
         let k = &self.kidnap;
         probability("kidnap.gamma", k.gamma)?;
         probability("kidnap.doubt_score", k.doubt_score)?;
+        probability("kidnap.min_known_fraction", k.min_known_fraction)?;
         probability("kidnap.elsewhere_margin", k.elsewhere_margin)?;
         probability("kidnap.elsewhere_min_score", k.elsewhere_min_score)?;
         if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {

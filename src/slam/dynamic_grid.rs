@@ -167,6 +167,24 @@ impl DynamicGrid {
             .is_some_and(|ch| ch.cells[i].t_last >= 0.0)
     }
 
+    /// Fraction of the points that fall on or next to an observed cell: a scan that reaches
+    /// beyond the map says nothing about whether the pose is right.
+    pub fn known_fraction(&self, points: impl Iterator<Item = (f64, f64)>) -> f64 {
+        let (mut known, mut total) = (0usize, 0usize);
+        for (x, y) in points {
+            let c = self.cell_of(x, y);
+            total += 1;
+            if (-1..=1).any(|dy| (-1..=1).any(|dx| self.observed((c.0 + dx, c.1 + dy)))) {
+                known += 1;
+            }
+        }
+        if total == 0 {
+            0.0
+        } else {
+            known as f64 / total as f64
+        }
+    }
+
     /// The discrete state of a cell as last observed.
     pub fn state(&self, c: CellIndex) -> CellState {
         let (k, i) = split(c);
@@ -466,6 +484,19 @@ pub fn bresenham(a: CellIndex, b: CellIndex, out: &mut Vec<CellIndex>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn known_fraction_counts_points_on_or_next_to_observed_cells() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        let scan = Scan::new(0.0, 0.0, 0.1, 0.1, 10.0, &[1.0]).unwrap();
+        g.insert_scan(&Pose2::identity(), &scan, None, 0.0);
+        let r = g.resolution_m();
+        let near = [(0.5, 0.0), (1.0, 0.0), (1.0 + r, 0.0)];
+        assert_eq!(g.known_fraction(near.into_iter()), 1.0);
+        let far = [(0.5, 0.0), (5.0, 5.0), (-3.0, 1.0), (1.0, 2.0)];
+        assert_eq!(g.known_fraction(far.into_iter()), 0.25);
+        assert_eq!(g.known_fraction(std::iter::empty()), 0.0);
+    }
 
     #[test]
     fn worked_example_of_section_8() {

@@ -67,6 +67,17 @@ impl BeamSet {
     }
 }
 
+impl BeamSet {
+    /// The beam endpoints in the map frame for a base pose.
+    pub fn endpoints_at<'a>(&'a self, pose: &Pose2) -> impl Iterator<Item = (f64, f64)> + 'a {
+        let (s, c) = pose.theta.sin_cos();
+        let (x0, y0) = (pose.x, pose.y);
+        self.points
+            .iter()
+            .map(move |&(px, py)| (x0 + c * px - s * py, y0 + s * px + c * py))
+    }
+}
+
 /// The mean of ln q over the beams at a base pose.
 pub fn mean_log_score(field: &LikelihoodField, beams: &BeamSet, pose: &Pose2) -> f64 {
     if beams.is_empty() {

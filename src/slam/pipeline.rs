@@ -831,9 +831,9 @@ impl Session {
         let mut signature = None;
         let mut elsewhere = None;
         if self.config.stages.kidnap_recovery && !self.kidnapped {
-            kidnap_now = self
-                .kidnap
-                .update(&self.config.kidnap, best_score, odometry_ok);
+            let known = self.grid.known_fraction(beams.endpoints_at(&self.pose));
+            let judged = best_score.filter(|_| known >= self.config.kidnap.min_known_fraction);
+            kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
             if let Some(m) = &meas
                 && kidnap_now.is_none()
             {
