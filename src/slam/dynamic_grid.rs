@@ -6,6 +6,40 @@ use super::config::GridConfig;
 use crate::geometry::Pose2;
 use crate::sensors::Scan;
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A multiply-rotate hasher (FxHash's) for chunk keys: SipHash's DoS resistance buys nothing
+/// for grid coordinates, and chunk look-ups are the inner loop of scan insertion.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct ChunkHasher(u64);
+
+impl Hasher for ChunkHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_i32(&mut self, v: i32) {
+        self.write_u64(u64::from(v as u32));
+    }
+}
+
+type ChunkMap = HashMap<(i32, i32), Chunk, BuildHasherDefault<ChunkHasher>>;
+
+/// The configuration's probabilities as log-odds, computed once.
+#[derive(Debug, Clone, Copy)]
+struct LogOdds {
+    hit: f64,
+    miss: f64,
+    clamp_min: f64,
+    clamp_max: f64,
+}
 
 /// Cells per chunk side.
 pub const CHUNK: i32 = 64;
@@ -90,7 +124,8 @@ pub type CellIndex = (i32, i32);
 pub struct DynamicGrid {
     config: GridConfig,
     dynamic: bool,
-    chunks: HashMap<(i32, i32), Chunk>,
+    chunks: ChunkMap,
+    log_odds: LogOdds,
     epoch_s: Option<f64>,
     scan_counter: u32,
     /// Cells whose state changed in the last update, for deciding when to rebuild fields.
@@ -112,7 +147,13 @@ impl DynamicGrid {
         Self {
             config,
             dynamic,
-            chunks: HashMap::new(),
+            chunks: ChunkMap::default(),
+            log_odds: LogOdds {
+                hit: logit(config.q_hit),
+                miss: logit(config.q_miss),
+                clamp_min: logit(config.clamp_min),
+                clamp_max: logit(config.clamp_max),
+            },
             epoch_s: None,
             scan_counter: 0,
             changed_last_update: 0,
@@ -272,6 +313,7 @@ impl DynamicGrid {
         let t = (stamp_s - epoch) as f32;
         let (k, i) = split(c);
         let cfg = self.config;
+        let lo = self.log_odds;
         let dynamic = self.dynamic;
         let scan_id = self.scan_counter;
         let cell = &mut self.chunks.entry(k).or_insert_with(Chunk::new).cells[i];
@@ -292,8 +334,8 @@ impl DynamicGrid {
                 f64::from(t - cell.t_last),
             );
         }
-        let q = if hit { cfg.q_hit } else { cfg.q_miss };
-        let l = correct(pi, q).clamp(logit(cfg.clamp_min), logit(cfg.clamp_max));
+        // correct(π, q) = logit(q) + logit(π), with logit(q) precomputed.
+        let l = (if hit { lo.hit } else { lo.miss } + logit(pi)).clamp(lo.clamp_min, lo.clamp_max);
         cell.log_odds = l as f32;
         cell.t_last = t.max(0.0);
         cell.scan_id = scan_id;

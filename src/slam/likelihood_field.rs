@@ -68,6 +68,10 @@ pub fn squared_edt(mask: &[bool], w: usize, h: usize) -> Vec<f64> {
     let mut v = vec![0usize; n];
     let mut z = vec![0.0; n + 1];
     for x in 0..w {
+        // A column without sites stays FAR.
+        if !(0..h).any(|y| mask[y * w + x]) {
+            continue;
+        }
         for y in 0..h {
             f[y] = grid[y * w + x];
         }
@@ -82,6 +86,35 @@ pub fn squared_edt(mask: &[bool], w: usize, h: usize) -> Vec<f64> {
         grid[y * w..y * w + w].copy_from_slice(&out[..w]);
     }
     grid
+}
+
+/// The inclusive box (x0, y0, x1, y1) around the `true` cells of a row-major mask `width`
+/// wide, grown by `margin` cells and kept inside the mask; `None` if no cell is set.
+fn occupied_box(
+    mask: &[bool],
+    width: usize,
+    margin: usize,
+) -> Option<(usize, usize, usize, usize)> {
+    let height = mask.len().checked_div(width)?;
+    let mut b: Option<(usize, usize, usize, usize)> = None;
+    for (y, row) in mask.chunks_exact(width).enumerate() {
+        let (Some(first), Some(last)) = (row.iter().position(|&m| m), row.iter().rposition(|&m| m))
+        else {
+            continue;
+        };
+        b = Some(match b {
+            None => (first, y, last, y),
+            Some((x0, y0, x1, _)) => (x0.min(first), y0, x1.max(last), y),
+        });
+    }
+    b.map(|(x0, y0, x1, y1)| {
+        (
+            x0.saturating_sub(margin),
+            y0.saturating_sub(margin),
+            (x1 + margin).min(width - 1),
+            (y1 + margin).min(height - 1),
+        )
+    })
 }
 
 /// Distances and beam log-scores over a window of the grid.
@@ -99,7 +132,9 @@ pub struct LikelihoodField {
 }
 
 impl LikelihoodField {
-    /// Builds the field over the square window of half-size `radius_m` around (cx, cy).
+    /// Builds the field over the square window of half-size `radius_m` around (cx, cy). Only
+    /// the box around the window's occupied cells, d_max wider, is stored: every cell outside
+    /// it is over d_max from an obstacle, which is what a look-up outside the field returns.
     pub fn build(grid: &DynamicGrid, cx: f64, cy: f64, radius_m: f64, model: BeamModel) -> Self {
         let res = grid.resolution_m();
         let lo = grid.cell_of(cx - radius_m, cy - radius_m);
@@ -107,7 +142,17 @@ impl LikelihoodField {
         let width = (hi.0 - lo.0 + 1).max(1) as usize;
         let height = (hi.1 - lo.1 + 1).max(1) as usize;
         let (mask, occupied_cells) = grid.occupied_mask(lo, width, height);
-        Self::from_mask(&mask, width, height, lo, res, model, occupied_cells)
+        let margin = (model.d_max_m / res).ceil() as usize + 1;
+        let Some((x0, y0, x1, y1)) = occupied_box(&mask, width, margin) else {
+            return Self::from_mask(&[], 0, 0, lo, res, model, 0);
+        };
+        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+        let mut cropped = Vec::with_capacity(w * h);
+        for y in y0..=y1 {
+            cropped.extend_from_slice(&mask[y * width + x0..=y * width + x1]);
+        }
+        let origin = (lo.0 + x0 as i32, lo.1 + y0 as i32);
+        Self::from_mask(&cropped, w, h, origin, res, model, occupied_cells)
     }
 
     fn from_mask(
@@ -218,6 +263,55 @@ mod tests {
             mask[y * w + x] = true;
         }
         assert_eq!(squared_edt(&mask, w, h), brute(&mask, w, h));
+    }
+
+    #[test]
+    fn the_cropped_field_scores_every_point_like_the_whole_window() {
+        use crate::geometry::Pose2;
+        use crate::slam::config::GridConfig;
+        let mut grid = DynamicGrid::new(GridConfig::default(), false);
+        // A 3 m wall seen from 2 m, three times so its cells are occupied.
+        let ranges: Vec<f32> = (0..61)
+            .map(|i| (2.0 / (f64::from(i - 30) * 1f64.to_radians()).cos()) as f32)
+            .collect();
+        let scan = crate::sensors::Scan::new(
+            -30f64.to_radians(),
+            30f64.to_radians(),
+            1f64.to_radians(),
+            0.05,
+            20.0,
+            &ranges,
+        )
+        .unwrap();
+        for t in 0..3 {
+            grid.insert_scan(&Pose2::identity(), &scan, None, f64::from(t));
+        }
+        let model = BeamModel {
+            z_hit: 0.9,
+            z_rand: 0.1,
+            sigma_hit_m: 0.1,
+            d_max_m: 1.0,
+        };
+        let radius = 8.0;
+        let field = LikelihoodField::build(&grid, 0.0, 0.0, radius, model);
+        let lo = grid.cell_of(-radius, -radius);
+        let hi = grid.cell_of(radius, radius);
+        let (w, h) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
+        let (mask, n) = grid.occupied_mask(lo, w, h);
+        assert!(n > 20);
+        let whole = LikelihoodField::from_mask(&mask, w, h, lo, 0.05, model, n);
+        assert!(
+            field.width * field.height * 4 < w * h,
+            "the field was not cropped"
+        );
+        for i in 0..160 {
+            for j in 0..160 {
+                let (x, y) = (-8.0 + 0.1 * f64::from(i), -8.0 + 0.1 * f64::from(j));
+                assert_eq!(field.log_score(x, y), whole.log_score(x, y), "({x}, {y})");
+                assert_eq!(field.distance_m(x, y), whole.distance_m(x, y));
+            }
+        }
+        assert_eq!(field.occupied_cells(), n);
     }
 
     #[test]

@@ -9,6 +9,12 @@ use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphErr
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::Pose2;
 use nalgebra::Matrix3;
+use std::collections::HashMap;
+
+/// A closure whose pose is within this of the graph's current pose for the keyframe agrees
+/// with the graph: optimising for it would move nothing noticeably.
+const CONSISTENT_XY_M: f64 = 0.02;
+const CONSISTENT_THETA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// A verified loop: keyframe `to` (the new one) seen from keyframe `from`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,11 +27,24 @@ pub struct Closure {
     pub score: f64,
 }
 
+impl Closure {
+    /// Whether the matched pose agrees with keyframe `to`'s current pose (so the new edge
+    /// needs no optimisation now).
+    pub fn agrees_with(&self, keyframes: &[Keyframe]) -> bool {
+        keyframes.get(self.to).is_some_and(|k| {
+            let d = k.pose.between(&self.pose);
+            d.x.hypot(d.y) < CONSISTENT_XY_M && d.theta.abs() < CONSISTENT_THETA_RAD
+        })
+    }
+}
+
 /// The pose graph over the keyframes and the path length travelled up to each.
 #[derive(Debug, Clone, Default)]
 pub struct LoopCloser {
     graph: PoseGraph,
     path_m: Vec<f64>,
+    /// The graph's edges as neighbour lists, for hop distances.
+    adjacency: Vec<Vec<usize>>,
 }
 
 /// Information of a front-end link over `d`: σ grows with the distance and the turn.
@@ -49,6 +68,34 @@ fn loop_information() -> Matrix3<f64> {
 impl LoopCloser {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    fn link(&mut self, a: usize, b: usize) {
+        let n = a.max(b) + 1;
+        if self.adjacency.len() < n {
+            self.adjacency.resize(n, Vec::new());
+        }
+        self.adjacency[a].push(b);
+        self.adjacency[b].push(a);
+    }
+
+    /// Hop distance from keyframe `k` of every keyframe at most `max_hops` edges away.
+    pub fn within_hops(&self, k: usize, max_hops: usize) -> HashMap<usize, usize> {
+        let mut hops = HashMap::from([(k, 0)]);
+        let mut frontier = vec![k];
+        for h in 1..=max_hops {
+            let mut next = Vec::new();
+            for n in frontier {
+                for &m in self.adjacency.get(n).map_or(&[][..], Vec::as_slice) {
+                    if let std::collections::hash_map::Entry::Vacant(e) = hops.entry(m) {
+                        e.insert(h);
+                        next.push(m);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        hops
     }
 
     /// Number of keyframes in the graph.
@@ -83,6 +130,7 @@ impl LoopCloser {
                 information: link_information(&d),
                 kind: EdgeKind::Odometry,
             })?;
+            self.link(from.id, index);
             path = self.path_m.get(from.id).copied().unwrap_or(0.0) + d.x.hypot(d.y);
         }
         self.path_m.push(path);
@@ -92,20 +140,21 @@ impl LoopCloser {
     /// Adds a fixed-strength link between two keyframes whose relative pose is known exactly
     /// (e.g. consecutive keyframes of a stored map).
     pub fn add_link(&mut self, from: usize, to: usize, d: Pose2) -> Result<(), PoseGraphError> {
-        self.graph
-            .add_edge(Edge {
-                from,
-                to,
-                measurement: d,
-                information: Matrix3::from_diagonal_element(1e6),
-                kind: EdgeKind::Odometry,
-            })
-            .map(|_| ())
+        self.graph.add_edge(Edge {
+            from,
+            to,
+            measurement: d,
+            information: Matrix3::from_diagonal_element(1e6),
+            kind: EdgeKind::Odometry,
+        })?;
+        self.link(from, to);
+        Ok(())
     }
 
-    /// Looks for a loop for the newest keyframe: older keyframes (at least `min_gap` back)
-    /// within a radius that grows with the path since them, and the nearest by descriptor;
-    /// each is verified by matching against its neighbourhood. The best verified one wins.
+    /// Looks for a loop for the newest keyframe: older keyframes (at least `min_gap` back, and
+    /// more than `min_hops` graph edges away) within a radius that grows with the path since
+    /// them, and the nearest by descriptor; each is verified by matching against its
+    /// neighbourhood. The best verified one wins.
     pub fn search(
         &self,
         keyframes: &[Keyframe],
@@ -121,7 +170,10 @@ impl LoopCloser {
             (1.0 + 0.05 * (path_k - self.path_m.get(j).copied().unwrap_or(0.0))).min(8.0)
         };
         // Only keyframes at least 10 m of path back: nearer ones are the local map's business.
-        let old_enough = |j: usize| path_k - self.path_m.get(j).copied().unwrap_or(0.0) > 10.0;
+        let linked = self.within_hops(k, cfg.loop_min_hops);
+        let old_enough = |j: usize| {
+            path_k - self.path_m.get(j).copied().unwrap_or(0.0) > 10.0 && !linked.contains_key(&j)
+        };
         let mut near: Vec<(f64, usize)> = (0..limit)
             .filter(|&j| old_enough(j))
             .map(|j| (keyframes[j].pose.distance(&newest.pose), j))
@@ -187,15 +239,15 @@ impl LoopCloser {
         let from = keyframes
             .get(c.from)
             .ok_or(PoseGraphError::UnknownNode(c.from))?;
-        self.graph
-            .add_edge(Edge {
-                from: c.from,
-                to: c.to,
-                measurement: from.pose.between(&c.pose),
-                information: loop_information(),
-                kind: EdgeKind::Loop,
-            })
-            .map(|_| ())
+        self.graph.add_edge(Edge {
+            from: c.from,
+            to: c.to,
+            measurement: from.pose.between(&c.pose),
+            information: loop_information(),
+            kind: EdgeKind::Loop,
+        })?;
+        self.link(c.from, c.to);
+        Ok(())
     }
 
     /// Optimises the graph and writes the poses back into `keyframes`; returns the largest
@@ -236,6 +288,93 @@ mod tests {
             sensor_mount: Pose2::identity(),
             signature: None,
         }
+    }
+
+    #[test]
+    fn hop_distances_run_through_loop_edges() {
+        let mut kfs = Vec::new();
+        let mut lc = LoopCloser::new();
+        for i in 0..40 {
+            kfs.push(kf(i, Pose2::new(i as f64, 0.0, 0.0)));
+            lc.add_keyframe(&kfs, i.checked_sub(1)).unwrap();
+        }
+        assert!(!lc.within_hops(39, 10).contains_key(&3));
+        let c = Closure {
+            from: 2,
+            to: 36,
+            pose: kfs[36].pose,
+            score: 1.0,
+        };
+        lc.add_closure(&kfs, &c).unwrap();
+        let hops = lc.within_hops(39, 10);
+        // 39 → 36 is three hops, the loop edge a fourth, then one more to 3.
+        assert_eq!(hops.get(&2), Some(&4));
+        assert_eq!(hops.get(&3), Some(&5));
+        assert_eq!(hops.get(&29), Some(&10));
+        assert!(!hops.contains_key(&28));
+    }
+
+    #[test]
+    fn a_keyframe_already_closed_onto_its_place_is_not_searched_again() {
+        // Two passes along the same cluttered 22 m hall; the second at the first's poses.
+        use crate::slam::synthetic_room::{random_room, scan_room};
+        let pose = |id: usize| Pose2::new(1.0 + (id % 40) as f64 * 0.5, 2.0, 0.0);
+        let path: Vec<Pose2> = (0..40).map(pose).collect();
+        let hall = random_room(5, 22.0, 4.0, 20, &path);
+        let wall = |id: usize| Keyframe {
+            scan: scan_room(
+                &hall,
+                &pose(id),
+                360,
+                2.0 * std::f64::consts::PI,
+                20.0,
+                0.0,
+                1,
+            ),
+            ..kf(id, pose(id))
+        };
+        let mut kfs = Vec::new();
+        let mut lc = LoopCloser::new();
+        for i in 0..80 {
+            kfs.push(wall(i));
+            lc.add_keyframe(&kfs, i.checked_sub(1)).unwrap();
+        }
+        let cfg = KeyframeConfig::default();
+        let matcher = ScanMatcherConfig::default();
+        let index = PlaceIndex::build(&kfs);
+        // Without an earlier closure, keyframe 79 closes onto its first visit.
+        let first = lc.search(&kfs, &index, &cfg, &matcher).unwrap();
+        assert!(first.from.abs_diff(39) <= 3, "{first:?}");
+        // Keyframe 78 closed onto keyframe 38: 79 is then three hops from 39, four from 40.
+        let mut closed = LoopCloser::new();
+        for i in 0..80 {
+            closed.add_keyframe(&kfs[..=i], i.checked_sub(1)).unwrap();
+            if i == 78 {
+                let c = Closure {
+                    from: 38,
+                    to: 78,
+                    pose: kfs[78].pose,
+                    score: 1.0,
+                };
+                closed.add_closure(&kfs, &c).unwrap();
+            }
+        }
+        let again = closed.search(&kfs, &index, &cfg, &matcher);
+        assert!(again.is_none_or(|c| c.from.abs_diff(39) > 8), "{again:?}");
+    }
+
+    #[test]
+    fn a_closure_agrees_with_the_graph_only_within_two_centimetres_and_half_a_degree() {
+        let kfs = vec![kf(0, Pose2::identity()), kf(1, Pose2::new(1.0, 0.0, 0.0))];
+        let c = |pose| Closure {
+            from: 0,
+            to: 1,
+            pose,
+            score: 1.0,
+        };
+        assert!(c(Pose2::new(1.01, 0.005, 0.2f64.to_radians())).agrees_with(&kfs));
+        assert!(!c(Pose2::new(1.03, 0.0, 0.0)).agrees_with(&kfs));
+        assert!(!c(Pose2::new(1.0, 0.0, 1f64.to_radians())).agrees_with(&kfs));
     }
 
     #[test]

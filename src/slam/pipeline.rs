@@ -650,8 +650,9 @@ impl Session {
         self.place_index.push(&self.keyframes[id]);
     }
 
-    /// Looks for a loop for the newest keyframe; on a verified one, optimises the pose graph,
-    /// moves the estimate with the newest keyframe, and re-renders the map if it moved.
+    /// Looks for a loop for the newest keyframe; on a verified one, adds the loop edge and,
+    /// unless the match agrees with the graph already, optimises the pose graph, moves the
+    /// estimate with the newest keyframe, and re-renders the map if it moved.
     fn close_loop(&mut self, stamp: f64) -> Option<Event> {
         let c = self.loop_closer.search(
             &self.keyframes,
@@ -660,6 +661,14 @@ impl Session {
             &self.verifier,
         )?;
         self.loop_closer.add_closure(&self.keyframes, &c).ok()?;
+        let event = Event::LoopClosed {
+            stamp,
+            from_keyframe: c.from,
+            to_keyframe: c.to,
+        };
+        if c.agrees_with(&self.keyframes) {
+            return Some(event);
+        }
         let before = self.keyframes.get(c.to)?.pose;
         let moved = self.loop_closer.optimise(&mut self.keyframes).ok()?;
         let after = self.keyframes.get(c.to)?.pose;
@@ -672,11 +681,7 @@ impl Session {
         if moved > 0.05 {
             self.rerender_map();
         }
-        Some(Event::LoopClosed {
-            stamp,
-            from_keyframe: c.from,
-            to_keyframe: c.to,
-        })
+        Some(event)
     }
 
     /// Processes one frame. Frames must come in time order; a refused frame changes nothing.

@@ -59,6 +59,11 @@ pub struct ScanDescriptor {
     cells: Vec<f32>,
     /// Rotation-invariant key: fraction of all returns in each ring.
     ring_key: Vec<f32>,
+    /// `cells` with each column scaled to unit length (empty columns stay zero), so a column
+    /// cosine is one dot product.
+    unit: Vec<f32>,
+    /// Whether each sector's column holds a return.
+    filled: Vec<bool>,
 }
 
 /// The outcome of comparing two descriptors.
@@ -68,6 +73,24 @@ pub struct DescriptorMatch {
     pub distance: f64,
     /// Heading of the second scan's base relative to the first's, in radians.
     pub yaw_guess_rad: f64,
+}
+
+/// Dot product of two equal-length slices, in four lanes so that it vectorises.
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            lanes[l] += x[l] * y[l];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
 
 impl ScanDescriptor {
@@ -103,7 +126,28 @@ impl ScanDescriptor {
             max_range_m: cfg.max_range_m,
             cells: vec![0.0; usize::from(cfg.rings) * usize::from(cfg.sectors)],
             ring_key: vec![0.0; usize::from(cfg.rings)],
+            unit: vec![0.0; usize::from(cfg.rings) * usize::from(cfg.sectors)],
+            filled: vec![false; usize::from(cfg.sectors)],
         }
+    }
+
+    /// Recomputes the unit columns and the filled flags from `cells`.
+    fn with_unit_columns(mut self) -> Self {
+        let nr = usize::from(self.rings);
+        self.unit.clear();
+        self.filled.clear();
+        for col in self.cells.chunks(nr) {
+            let norm = col
+                .iter()
+                .map(|&v| f64::from(v).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            self.filled.push(norm > 0.0);
+            let scale = if norm > 0.0 { 1.0 / norm } else { 0.0 };
+            self.unit
+                .extend(col.iter().map(|&v| (f64::from(v) * scale) as f32));
+        }
+        self
     }
 
     /// The descriptor of points in the base frame.
@@ -151,7 +195,7 @@ impl ScanDescriptor {
                 *v /= total as f32;
             }
         }
-        Ok(d)
+        Ok(d.with_unit_columns())
     }
 
     /// Number of sectors that hold at least one return.
@@ -172,32 +216,25 @@ impl ScanDescriptor {
             .sum()
     }
 
-    fn column(&self, s: usize) -> &[f32] {
+    fn unit_column(&self, s: usize) -> &[f32] {
         let nr = usize::from(self.rings);
-        &self.cells[s * nr..(s + 1) * nr]
+        &self.unit[s * nr..(s + 1) * nr]
     }
 
-    /// Distance at a shift of `k` sectors: column j of `self` against column j − k of `other`.
-    fn shifted_distance(&self, other: &Self, k: usize) -> f64 {
+    /// Distance at a shift of `k` sectors: column j of `self` against column j − k of `other`
+    /// (mean cosine over the sectors where either holds returns).
+    /// `filled_sum` is the number of filled sectors of both descriptors together.
+    fn shifted_distance(&self, other: &Self, k: usize, filled_sum: usize) -> f64 {
         let ns = usize::from(self.sectors);
-        let (mut sum_cos, mut either) = (0.0, 0usize);
-        for j in 0..ns {
-            let a = self.column(j);
-            let b = other.column((j + ns - k) % ns);
-            let (mut dot, mut na, mut nb) = (0.0f64, 0.0f64, 0.0f64);
-            for (x, y) in a.iter().zip(b) {
-                let (x, y) = (f64::from(*x), f64::from(*y));
-                dot += x * y;
-                na += x * x;
-                nb += y * y;
-            }
-            if na > 0.0 || nb > 0.0 {
-                either += 1;
-                if na > 0.0 && nb > 0.0 {
-                    sum_cos += dot / (na.sqrt() * nb.sqrt());
-                }
+        let (mut sum_cos, mut both) = (0.0f64, 0usize);
+        for j in (0..ns).filter(|&j| self.filled[j]) {
+            let jb = (j + ns - k) % ns;
+            if other.filled[jb] {
+                both += 1;
+                sum_cos += f64::from(dot(self.unit_column(j), other.unit_column(jb)));
             }
         }
+        let either = filled_sum - both;
         if either == 0 {
             1.0
         } else {
@@ -215,7 +252,11 @@ impl ScanDescriptor {
             return Err(DescriptorError::ShapeMismatch);
         }
         let ns = usize::from(self.sectors);
-        let curve: Vec<f64> = (0..ns).map(|k| self.shifted_distance(other, k)).collect();
+        let count = |d: &Self| d.filled.iter().filter(|&&f| f).count();
+        let filled_sum = count(self) + count(other);
+        let curve: Vec<f64> = (0..ns)
+            .map(|k| self.shifted_distance(other, k, filled_sum))
+            .collect();
         let (best, &dist) = curve
             .iter()
             .enumerate()
@@ -311,7 +352,7 @@ impl ScanDescriptor {
         for (c, &b) in d.ring_key.iter_mut().zip(&body[n..]) {
             *c = f32::from(b) / 255.0;
         }
-        Ok(d)
+        Ok(d.with_unit_columns())
     }
 }
 
@@ -356,6 +397,63 @@ mod tests {
                 wrap_angle(m.yaw_guess_rad - yaw).abs() < 15f64.to_radians(),
                 "room {i}: {} vs {yaw}",
                 m.yaw_guess_rad
+            );
+        }
+    }
+
+    /// The column-shift distance computed directly from the cells, as first written.
+    fn reference_shifted_distance(a: &ScanDescriptor, b: &ScanDescriptor, k: usize) -> f64 {
+        let (ns, nr) = (usize::from(a.sectors), usize::from(a.rings));
+        let (mut sum_cos, mut either) = (0.0, 0usize);
+        for j in 0..ns {
+            let x = &a.cells[j * nr..(j + 1) * nr];
+            let jb = (j + ns - k) % ns;
+            let y = &b.cells[jb * nr..(jb + 1) * nr];
+            let dot: f64 = x.iter().zip(y).map(|(p, q)| f64::from(p * q)).sum();
+            let na: f64 = x.iter().map(|p| f64::from(p * p)).sum();
+            let nb: f64 = y.iter().map(|q| f64::from(q * q)).sum();
+            if na > 0.0 || nb > 0.0 {
+                either += 1;
+                if na > 0.0 && nb > 0.0 {
+                    sum_cos += dot / (na.sqrt() * nb.sqrt());
+                }
+            }
+        }
+        if either == 0 {
+            1.0
+        } else {
+            1.0 - sum_cos / either as f64
+        }
+    }
+
+    #[test]
+    fn unit_column_distance_equals_the_direct_cosine_formula() {
+        let home = Pose2::new(3.0, 2.5, 0.0);
+        let room = random_room(7, 7.0, 5.0, 8, &[home]);
+        // A 270° scan leaves sectors empty, so the filled-sector bookkeeping is exercised.
+        let a = ScanDescriptor::from_scan(
+            &scan_room(&room, &home, 541, 1.5 * PI, 20.0, 0.01, 1),
+            Pose2::identity(),
+        );
+        let b = ScanDescriptor::from_scan(
+            &scan_room(
+                &room,
+                &Pose2::new(3.4, 2.2, 1.0),
+                541,
+                1.5 * PI,
+                20.0,
+                0.01,
+                2,
+            ),
+            Pose2::identity(),
+        );
+        let filled = a.filled.iter().chain(&b.filled).filter(|&&f| f).count();
+        for k in 0..usize::from(a.sectors) {
+            let fast = a.shifted_distance(&b, k, filled);
+            let direct = reference_shifted_distance(&a, &b, k);
+            assert!(
+                (fast - direct).abs() < 1e-5,
+                "shift {k}: {fast} vs {direct}"
             );
         }
     }
