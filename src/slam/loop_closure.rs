@@ -11,6 +11,9 @@ use crate::geometry::Pose2;
 use nalgebra::Matrix3;
 use std::collections::HashMap;
 
+/// Keyframes nearest by ring key whose full descriptors are compared in a loop search.
+const DESCRIPTOR_SHORTLIST: usize = 100;
+
 /// A closure whose pose is within this of the graph's current pose for the keyframe agrees
 /// with the graph: optimising for it would move nothing noticeably.
 const CONSISTENT_XY_M: f64 = 0.02;
@@ -201,7 +204,13 @@ impl LoopCloser {
         // The index runs parallel to the keyframes, so it already holds the newest one's.
         let query_desc = index.descriptor(k);
         let by_descriptor = query_desc.map_or_else(Vec::new, |d| {
-            index.rank(keyframes, d, |j| j < limit && old_enough(j), 1)
+            index.rank_shortlisted(
+                keyframes,
+                d,
+                |j| j < limit && old_enough(j),
+                1,
+                DESCRIPTOR_SHORTLIST,
+            )
         });
         for c in by_descriptor {
             if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4) {

@@ -86,6 +86,35 @@ impl PlaceIndex {
     }
 }
 
+impl PlaceIndex {
+    /// Like [`PlaceIndex::rank`], but compares full descriptors only for the `shortlist`
+    /// allowed keyframes nearest by ring key (Scan Context's two-stage search), so the cost
+    /// hardly grows with the map.
+    pub fn rank_shortlisted(
+        &self,
+        keyframes: &[Keyframe],
+        query: &ScanDescriptor,
+        allowed: impl Fn(usize) -> bool,
+        k: usize,
+        shortlist: usize,
+    ) -> Vec<Candidate> {
+        let mut by_key: Vec<(f64, usize)> = self
+            .descriptors
+            .iter()
+            .enumerate()
+            .filter(|(i, d)| allowed(*i) && d.occupied_sectors() > 0)
+            .map(|(i, d)| (d.key_distance(query), i))
+            .collect();
+        by_key.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        by_key.truncate(shortlist);
+        let mut keep = vec![false; self.descriptors.len()];
+        for (_, i) in by_key {
+            keep[i] = true;
+        }
+        self.rank(keyframes, query, |i| keep[i], k)
+    }
+}
+
 /// The `k` keyframes whose signatures are nearest `query` by Dis among those `allowed` that
 /// reach `min_sim_abs`; the candidate's own pose is the guess (signatures carry no yaw).
 pub fn rank_signatures(
@@ -241,6 +270,49 @@ mod tests {
         // Room 2 is a different shape: the best pose there explains far fewer beams.
         let wrong = verify(&kfs, 2, 0, &pts, &kfs[2].pose, &window, &cfg).unwrap();
         assert!(wrong.score < 0.6, "{wrong:?}");
+    }
+
+    #[test]
+    fn the_shortlist_compares_only_the_keyframes_nearest_by_ring_key() {
+        use crate::slam::scan_descriptor::DescriptorConfig;
+        let arc = |from_deg: f64, to_deg: f64, r: f64, n: usize| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|i| {
+                    let a = (from_deg + (to_deg - from_deg) * i as f64 / n as f64).to_radians();
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect()
+        };
+        let cfg = DescriptorConfig::default();
+        let query = ScanDescriptor::from_points(&arc(0.0, 60.0, 5.5, 100), &cfg).unwrap();
+        // Same ring key as the query but returns all round: far by the full comparison.
+        let same_key = ScanDescriptor::from_points(&arc(0.0, 360.0, 5.5, 600), &cfg).unwrap();
+        // The query's arc plus a few far returns: a different ring key, nearly the same columns.
+        let mut pts = arc(0.0, 60.0, 5.5, 100);
+        pts.extend(arc(0.0, 60.0, 15.5, 10));
+        let same_shape = ScanDescriptor::from_points(&pts, &cfg).unwrap();
+        assert!(query.key_distance(&same_key) < query.key_distance(&same_shape));
+        let kfs: Vec<Keyframe> = (0..2)
+            .map(|i| {
+                keyframe(
+                    i,
+                    Pose2::new(10.0 * i as f64, 0.0, 0.0),
+                    room(&Pose2::identity(), 4.0, 4.0, (1.0, 1.0)),
+                )
+            })
+            .collect();
+        let index = PlaceIndex {
+            descriptors: vec![same_key, same_shape],
+        };
+        assert_eq!(index.rank(&kfs, &query, |_| true, 1)[0].keyframe, 1);
+        assert_eq!(
+            index.rank_shortlisted(&kfs, &query, |_| true, 1, 2)[0].keyframe,
+            1
+        );
+        assert_eq!(
+            index.rank_shortlisted(&kfs, &query, |_| true, 1, 1)[0].keyframe,
+            0
+        );
     }
 
     #[test]
