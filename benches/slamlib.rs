@@ -1,14 +1,16 @@
 //! Benchmarks of the SLAM building blocks: the scan matcher (541-beam synthetic and 180-beam
-//! CARMEN intel scans, 1 m / 20° wrong guess) and the pose graph (1000 nodes with loops).
+//! CARMEN intel scans, 1 m / 20° wrong guess), the pose graph (1000 nodes with loops), and the
+//! whole engine per frame (500 particles, 541-beam scans, on a map it has built).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dikslam::datasets::CarmenLog;
 use dikslam::geometry::Pose2;
-use dikslam::sensors::Scan;
+use dikslam::sensors::{Frame, LidarConfig, Odometry, Scan};
 use dikslam::slam::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph};
 use dikslam::slam::scan_matcher::{
     ScanMatcherConfig, ScanReference, SearchWindow, match_scans, scan_points,
 };
+use dikslam::slam::{Session, SessionConfig};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -176,5 +178,52 @@ fn bench_pose_graph(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_matcher, bench_pose_graph);
+/// A robot driving laps of an ellipse in the room at 10 Hz, 0.1 m a frame, its odometry
+/// over-reading by 3 %: frame `k` of an endless run.
+fn lap_frame(k: usize) -> Frame {
+    let pose_at = |k: usize| {
+        let a = k as f64 * 0.1 / 1.9;
+        let (s, c) = a.sin_cos();
+        // Heading along the ellipse (4, 3) + (2.2 cos a, 1.5 sin a).
+        Pose2::new(4.0 + 2.2 * c, 3.0 + 1.5 * s, (1.5 * c).atan2(-2.2 * s))
+    };
+    let truth = pose_at(k);
+    let odo = pose_at(0).between(&truth);
+    Frame {
+        stamp: k as f64 * 0.1,
+        odometry: Odometry::new(odo.x * 1.03, odo.y * 1.03, odo.theta).ok(),
+        rgb: None,
+        depth: None,
+        scan: Some(room_scan(&truth)),
+    }
+}
+
+fn bench_session(c: &mut Criterion) {
+    let mut cfg = SessionConfig::default();
+    cfg.sensors.lidar = Some(LidarConfig::default());
+    cfg.mcl.particles = 500;
+    let Ok(mut session) = Session::new(cfg) else {
+        return;
+    };
+    // Three laps first, so the map, the keyframes and the pose graph exist.
+    let mut k = 0;
+    while k < 360 {
+        if session.process(lap_frame(k)).is_err() {
+            return;
+        }
+        k += 1;
+    }
+    c.bench_function(
+        "Session::process per frame, 500 particles, 541 beams, mapped room",
+        |b| {
+            b.iter(|| {
+                let r = session.process(black_box(lap_frame(k)));
+                k += 1;
+                r
+            })
+        },
+    );
+}
+
+criterion_group!(benches, bench_matcher, bench_pose_graph, bench_session);
 criterion_main!(benches);

@@ -124,7 +124,8 @@ pub struct KeyframeConfig {
     /// Keyframes newer than this many are not loop-closure candidates.
     pub loop_min_gap: usize,
     /// Keyframes this few pose-graph edges (hops) from the newest one, through earlier loop
-    /// closures, are not loop-closure candidates: a closure to them would add little.
+    /// closures, are not loop-closure candidates: a closure to them would add little. Off (0)
+    /// by default: 10 cost aces and csail much of their ATE (0.11 → 0.15, 0.12 → 0.39 m).
     pub loop_min_hops: usize,
     /// Minimum verification fit score (fraction of beams explained) for a closure or relocalisation.
     pub verify_min_score: f64,
@@ -140,7 +141,7 @@ impl Default for KeyframeConfig {
             min_translation_m: 0.5,
             min_rotation_rad: 15f64.to_radians(),
             loop_min_gap: 30,
-            loop_min_hops: 10,
+            loop_min_hops: 0,
             verify_min_score: 0.6,
             signature_min_sim: 850.0,
             distinctiveness: 1.15,

@@ -348,7 +348,10 @@ mod tests {
             kfs.push(wall(i));
             lc.add_keyframe(&kfs, i.checked_sub(1)).unwrap();
         }
-        let cfg = KeyframeConfig::default();
+        let cfg = KeyframeConfig {
+            loop_min_hops: 10,
+            ..KeyframeConfig::default()
+        };
         let matcher = ScanMatcherConfig::default();
         let index = PlaceIndex::build(&kfs);
         // Without an earlier closure, keyframe 79 closes onto its first visit.
