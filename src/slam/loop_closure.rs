@@ -14,11 +14,6 @@ use std::collections::HashMap;
 /// Keyframes nearest by ring key whose full descriptors are compared in a loop search.
 const DESCRIPTOR_SHORTLIST: usize = 100;
 
-/// A closure whose pose is within this of the graph's current pose for the keyframe agrees
-/// with the graph: optimising for it would move nothing noticeably.
-const CONSISTENT_XY_M: f64 = 0.02;
-const CONSISTENT_THETA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
-
 /// A verified loop: keyframe `to` (the new one) seen from keyframe `from`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Closure {
@@ -28,17 +23,6 @@ pub struct Closure {
     pub pose: Pose2,
     /// Fraction of `to`'s beams explained by `from`'s neighbourhood at that pose.
     pub score: f64,
-}
-
-impl Closure {
-    /// Whether the matched pose agrees with keyframe `to`'s current pose (so the new edge
-    /// needs no optimisation now).
-    pub fn agrees_with(&self, keyframes: &[Keyframe]) -> bool {
-        keyframes.get(self.to).is_some_and(|k| {
-            let d = k.pose.between(&self.pose);
-            d.x.hypot(d.y) < CONSISTENT_XY_M && d.theta.abs() < CONSISTENT_THETA_RAD
-        })
-    }
 }
 
 /// The pose graph over the keyframes and the path length travelled up to each.
@@ -379,20 +363,6 @@ mod tests {
         }
         let again = closed.search(&kfs, &index, &cfg, &matcher);
         assert!(again.is_none_or(|c| c.from.abs_diff(39) > 8), "{again:?}");
-    }
-
-    #[test]
-    fn a_closure_agrees_with_the_graph_only_within_two_centimetres_and_half_a_degree() {
-        let kfs = vec![kf(0, Pose2::identity()), kf(1, Pose2::new(1.0, 0.0, 0.0))];
-        let c = |pose| Closure {
-            from: 0,
-            to: 1,
-            pose,
-            score: 1.0,
-        };
-        assert!(c(Pose2::new(1.01, 0.005, 0.2f64.to_radians())).agrees_with(&kfs));
-        assert!(!c(Pose2::new(1.03, 0.0, 0.0)).agrees_with(&kfs));
-        assert!(!c(Pose2::new(1.0, 0.0, 1f64.to_radians())).agrees_with(&kfs));
     }
 
     #[test]
