@@ -27,7 +27,8 @@ k, c = r.get("kidnaps") or {}, r.get("changes") or {}
 def f(v, fmt):
     return "–" if v is None else format(v, fmt)
 kid = f"{k['detected']}/{k['recovered']}/{k['events']} ({k['false_alarms']} false)" if k else "–"
-chg = (f"{f(c.get('rate'), '.0f')} % / {f(c.get('precision'), '.2f')}" if c.get("truth") else "–")
+rate = None if c.get("rate") is None else 100 * c["rate"]
+chg = f"{f(rate, '.0f')} % / {f(c.get('precision'), '.2f')}" if c.get("truth") else "–"
 total = r["timings_ms"].get("total", {})
 print(f"| {name} | {sensors} | {preset} | {r['frames']} | {f(r.get('ate_rmse_m'), '.3f')} | {kid} | {chg} | {f(total.get('mean'), '.1f')} | {f(r.get('fps'), '.1f')} |")
 PY
