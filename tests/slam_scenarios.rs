@@ -36,16 +36,8 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioSco
             y: c.centroid_y_m,
         })
         .collect();
-    let kidnap_frames: Vec<usize> = sim.truth().kidnaps.iter().map(|k| k.frame_index).collect();
-    let changed: Vec<PlanarPoint> = sim
-        .truth()
-        .object_changes
-        .iter()
-        .map(|c| PlanarPoint {
-            x: c.footprint.center[0],
-            y: c.footprint.center[1],
-        })
-        .collect();
+    let kidnap_frames = sim.truth().kidnap_frames();
+    let changed = sim.truth().changed_object_centres();
     score_scenario(
         &ScenarioRun {
             base_truth: &Trajectory::from_planar(truth),

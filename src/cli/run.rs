@@ -74,15 +74,8 @@ fn score_truth(
             y: c.centroid_y_m,
         })
         .collect();
-    let kidnap_frames: Vec<usize> = truth.kidnaps.iter().map(|k| k.frame_index).collect();
-    let changed_objects: Vec<PlanarPoint> = truth
-        .object_changes
-        .iter()
-        .map(|c| PlanarPoint {
-            x: c.footprint.center[0],
-            y: c.footprint.center[1],
-        })
-        .collect();
+    let kidnap_frames = truth.kidnap_frames();
+    let changed_objects = truth.changed_object_centres();
     let s = score_scenario(
         &ScenarioRun {
             base_truth,

@@ -7,6 +7,7 @@ use super::odometry::OdometryModel;
 use super::render::SunPosition;
 use super::route::Route;
 use super::world::{Footprint, World, ZoneKind};
+use crate::eval::PlanarPoint;
 use crate::geometry::{CameraExtrinsics, CameraIntrinsics, Pose2};
 use crate::sensors::LidarConfig;
 use rand::seq::SliceRandom;
@@ -262,6 +263,25 @@ pub struct ScenarioTruth {
     pub kidnaps: Vec<Kidnap>,
     pub object_changes: Vec<ObjectChange>,
     pub lighting: LightingTruth,
+}
+
+impl ScenarioTruth {
+    /// Index of the first frame after each kidnap, as the kidnap scorer takes them.
+    pub fn kidnap_frames(&self) -> Vec<usize> {
+        self.kidnaps.iter().map(|k| k.frame_index).collect()
+    }
+
+    /// Centres of the removed and added objects in the world frame, as the change scorer
+    /// takes them.
+    pub fn changed_object_centres(&self) -> Vec<PlanarPoint> {
+        self.object_changes
+            .iter()
+            .map(|c| PlanarPoint {
+                x: c.footprint.center[0],
+                y: c.footprint.center[1],
+            })
+            .collect()
+    }
 }
 
 /// The script of one run: route times per frame, which objects are present from which frame.

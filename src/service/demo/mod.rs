@@ -296,7 +296,7 @@ fn session_report(
         start_world: truth.start_pose,
         lighting: truth.lighting.clone(),
         moved_object_changes: truth.object_changes.len(),
-        true_kidnap_frames: truth.kidnaps.iter().map(|k| k.frame_index).collect(),
+        true_kidnap_frames: truth.kidnap_frames(),
         score,
     }
 }
