@@ -24,6 +24,9 @@ pub struct VirtualScanConfig {
     pub band_max_m: f64,
     /// Out-of-band points a bin needs before it gets a clearing range (default 3).
     pub min_clear_points: usize,
+    /// Depth noise σ_z = coefficient·z² (default 1.5·10⁻³ m⁻¹, Kinect): the width of the
+    /// nearest surface's cluster in a bin.
+    pub noise_per_m: f64,
 }
 
 impl Default for VirtualScanConfig {
@@ -36,6 +39,7 @@ impl Default for VirtualScanConfig {
             band_min_m: 0.05,
             band_max_m: 1.80,
             min_clear_points: 3,
+            noise_per_m: 1.5e-3,
         }
     }
 }
@@ -139,13 +143,16 @@ pub fn virtual_scan(
     let bins = ((2.0 * half) / cfg.bin_width_rad).ceil().max(1.0) as usize;
     let phi_min = -(bins as f64) * cfg.bin_width_rad / 2.0;
 
-    let mut hit = vec![f64::INFINITY; bins];
+    let mut in_band: Vec<Vec<f64>> = vec![Vec::new(); bins];
     let mut clear = vec![f64::INFINITY; bins];
     let mut clear_count = vec![0usize; bins];
     let centre_in_band = c.z >= cfg.band_min_m && c.z <= cfg.band_max_m;
     let (rmin, rmax) = (f64::from(cfg.range_min_m), f64::from(cfg.range_max_m));
+    // Columns at least once per bin, so a low-resolution camera leaves no bin unsampled.
+    let column_step =
+        (cfg.stride_px as usize).min((cfg.bin_width_rad * intr.fx).floor().max(1.0) as usize);
     for v in (0..depth.height).step_by(cfg.stride_px as usize) {
-        for u in (0..depth.width).step_by(cfg.stride_px as usize) {
+        for u in (0..depth.width).step_by(column_step) {
             let raw = depth.raw[(v * depth.width + u) as usize];
             if raw == 0 {
                 continue;
@@ -164,7 +171,7 @@ pub fn virtual_scan(
             }
             let b = b as usize;
             if p.z >= cfg.band_min_m && p.z <= cfg.band_max_m {
-                hit[b] = hit[b].min(rho);
+                in_band[b].push(rho);
             } else if centre_in_band {
                 let limit = if p.z < cfg.band_min_m {
                     cfg.band_min_m
@@ -177,6 +184,10 @@ pub fn virtual_scan(
             }
         }
     }
+    let hit: Vec<f64> = in_band
+        .iter_mut()
+        .map(|r| nearest_surface(r, cfg.noise_per_m))
+        .collect();
     let ranges_m = hit
         .iter()
         .map(|&r| r.is_finite().then_some(r as f32))
@@ -198,6 +209,19 @@ pub fn virtual_scan(
         clear_range_m,
         sensor_pose: Pose2::new(c.x, c.y, yaw),
     })
+}
+
+/// The range of the nearest surface in a bin: the median of the points within six noise σ of
+/// the nearest one. ALGORITHMS §6 takes the minimum, which under σ_z ∝ z² noise reads a wall
+/// 2σ short (≈ 5 cm at 4 m) and makes a robot driving at it appear to move too little.
+fn nearest_surface(ranges: &mut [f64], noise_per_m: f64) -> f64 {
+    ranges.sort_by(f64::total_cmp);
+    let Some(&first) = ranges.first() else {
+        return f64::INFINITY;
+    };
+    let limit = first + 6.0 * noise_per_m * first * first + 0.01;
+    let n = ranges.partition_point(|&r| r <= limit);
+    ranges[n / 2]
 }
 
 /// The `depthimage_to_laserscan` fallback for a level camera (§6): over the central
@@ -348,6 +372,39 @@ mod tests {
         }
         assert!(checked >= 120, "{checked} bins with a return");
         assert_eq!(vs.sensor_pose, Pose2::new(0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_noisy_wall_reads_true_in_every_bin_of_a_small_camera() {
+        use rand::{Rng, SeedableRng};
+        let intr = CameraIntrinsics::kinect_320x240();
+        let d = 3.5;
+        let mut depth = wall_image(&intr, 0.5, d, 1.5);
+        // Kinect-like noise, σ = 1.5·10⁻³·z² ≈ 1.8 cm at 3.5 m (Box–Muller).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for raw in depth.raw.iter_mut().filter(|r| **r > 0) {
+            let z = f64::from(*raw) / f64::from(SCALE);
+            let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+            let g = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+            *raw = ((z + 1.5e-3 * z * z * g) * f64::from(SCALE)).round() as u16;
+        }
+        let vs = virtual_scan(
+            &depth,
+            &intr,
+            &CameraExtrinsics::default(),
+            &VirtualScanConfig::default(),
+        )
+        .unwrap();
+        let mut errors = Vec::new();
+        for (i, r) in vs.scan.ranges_m.iter().enumerate() {
+            let r = r.unwrap_or_else(|| panic!("bin {i} has no return"));
+            // The wall's horizontal range at the bin centre.
+            let truth = d / vs.scan.bearing(i).cos();
+            errors.push(f64::from(r) - truth);
+        }
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        // The minimum over a bin's ~40 samples would read about 2σ ≈ 4 cm short.
+        assert!(mean.abs() < 0.01, "mean error {mean:.4} m");
     }
 
     #[test]

@@ -64,6 +64,9 @@ pub struct MclConfig {
     pub d_max_m: f64,
     /// Likelihood temperature τ offsetting the correlation of neighbouring beams.
     pub temperature: f64,
+    /// τ for a depth camera's virtual scan: its beams crowd a narrow view of a few surfaces
+    /// and err together, so weighted like lidar they overrule odometry and the filter drifts.
+    pub depth_temperature: f64,
     pub max_beams: usize,
     /// Recompute the likelihood field every this many frames (or on large changes).
     pub field_every_frames: usize,
@@ -86,6 +89,7 @@ impl Default for MclConfig {
             sigma_hit_m: 0.1,
             d_max_m: 2.0,
             temperature: 0.3,
+            depth_temperature: 0.05,
             max_beams: 60,
             field_every_frames: 5,
             field_radius_m: 22.0,
@@ -184,6 +188,10 @@ pub struct RefineConfig {
     pub window_theta_rad: f64,
     /// Fit score (fraction of beams within 0.1 m of the submap) a match needs to be used.
     pub min_score: f64,
+    /// A match may move the estimate only this far from the prediction, as a squared
+    /// Mahalanobis distance under the predicted cloud's covariance (χ²₃ 99 % = 11.34): a jump
+    /// odometry cannot explain is a wrong match (a narrow view turning into new space).
+    pub max_step_chi2: f64,
 }
 
 impl Default for RefineConfig {
@@ -193,6 +201,7 @@ impl Default for RefineConfig {
             window_xy_m: 0.5,
             window_theta_rad: 15f64.to_radians(),
             min_score: 0.4,
+            max_step_chi2: 11.34,
         }
     }
 }
@@ -395,6 +404,7 @@ impl SessionConfig {
         positive("mcl.sigma_hit_m", m.sigma_hit_m)?;
         positive("mcl.d_max_m", m.d_max_m)?;
         positive("mcl.temperature", m.temperature)?;
+        positive("mcl.depth_temperature", m.depth_temperature)?;
         positive("mcl.field_radius_m", m.field_radius_m)?;
         if m.field_radius_m > 200.0 {
             return Err(bad("mcl.field_radius_m", "must be at most 200 m"));

@@ -208,14 +208,18 @@ impl DynamicGrid {
             .is_some_and(|ch| ch.cells[i].t_last >= 0.0)
     }
 
-    /// Fraction of the points that fall on or next to an observed cell: a scan that reaches
-    /// beyond the map says nothing about whether the pose is right.
+    /// Fraction of the points that fall on an observed cell or next to an occupied one: a scan
+    /// that reaches beyond the map, or hits a wall just past the free space seen so far, says
+    /// nothing about whether the pose is right.
     pub fn known_fraction(&self, points: impl Iterator<Item = (f64, f64)>) -> f64 {
         let (mut known, mut total) = (0usize, 0usize);
         for (x, y) in points {
             let c = self.cell_of(x, y);
             total += 1;
-            if (-1..=1).any(|dy| (-1..=1).any(|dx| self.observed((c.0 + dx, c.1 + dy)))) {
+            let near_wall = (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| self.state((c.0 + dx, c.1 + dy)) == CellState::Occupied)
+            });
+            if near_wall || self.observed(c) {
                 known += 1;
             }
         }
@@ -528,7 +532,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn known_fraction_counts_points_on_or_next_to_observed_cells() {
+    fn known_fraction_counts_points_on_observed_cells_or_next_to_walls() {
         let mut g = DynamicGrid::new(GridConfig::default(), true);
         let scan = Scan::new(0.0, 0.0, 0.1, 0.1, 10.0, &[1.0]).unwrap();
         g.insert_scan(&Pose2::identity(), &scan, None, 0.0);
@@ -537,6 +541,9 @@ mod tests {
         assert_eq!(g.known_fraction(near.into_iter()), 1.0);
         let far = [(0.5, 0.0), (5.0, 5.0), (-3.0, 1.0), (1.0, 2.0)];
         assert_eq!(g.known_fraction(far.into_iter()), 0.25);
+        // Beside the free ray but never seen: a wall found there contradicts nothing.
+        let beside = [(0.5, 1.5 * r), (0.5, 0.0)];
+        assert_eq!(g.known_fraction(beside.into_iter()), 0.5);
         assert_eq!(g.known_fraction(std::iter::empty()), 0.0);
     }
 

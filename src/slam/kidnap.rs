@@ -86,11 +86,11 @@ impl KidnapDetector {
         (count >= config.elsewhere_frames).then_some(KidnapCause::BetterPlaceElsewhere)
     }
 
-    /// Whether a place elsewhere is pending: the pose is suspect, so the map and the keyframes
-    /// must not learn from it until the doubt clears or a kidnap is declared. (A bad fit alone
-    /// is no reason: a robot entering unmapped space fits badly too, and must map it.)
+    /// Whether the pose is suspect (a place elsewhere is pending, or mapped space fitted badly),
+    /// so the map and the keyframes must not learn from it until the doubt clears or a kidnap
+    /// is declared. Only judged frames count: a robot entering unmapped space must map it.
     pub fn suspect(&self) -> bool {
-        self.elsewhere.is_some()
+        self.elsewhere.is_some() || self.bad_streak > 0
     }
 
     /// Starts counting afresh (after a kidnap has been handled).
@@ -110,8 +110,12 @@ mod tests {
         for _ in 0..1000 {
             assert_eq!(d.update(&cfg, Some(0.9), true), None);
         }
+        assert!(!d.suspect());
         assert_eq!(d.update(&cfg, Some(0.1), true), None);
+        // A bad fit in mapped space holds the map back; an unjudged frame keeps the count.
+        assert!(d.suspect());
         assert_eq!(d.update(&cfg, None, true), None);
+        assert!(d.suspect());
         assert_eq!(d.update(&cfg, Some(0.1), true), None);
         assert_eq!(d.update(&cfg, Some(0.1), true), Some(KidnapCause::BadFit));
     }

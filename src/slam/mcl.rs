@@ -4,6 +4,7 @@
 use super::config::MclConfig;
 use super::likelihood_field::LikelihoodField;
 use crate::geometry::{Pose2, wrap_angle};
+use nalgebra::{Matrix3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr_lite::normal;
@@ -208,15 +209,15 @@ impl ParticleFilter {
         }
     }
 
-    /// §9.3/§9.4: weights every particle by the likelihood field, then resamples
-    /// systematically when N_eff < N/2.
+    /// §9.3/§9.4: weights every particle by the likelihood field at temperature `tau`, then
+    /// resamples systematically when N_eff < N/2.
     pub fn correct(
         &mut self,
         field: &LikelihoodField,
         beams: &BeamSet,
+        tau: f64,
         rng: &mut ChaCha8Rng,
     ) -> Correction {
-        let tau = self.config.temperature;
         let b = beams.len().max(1) as f64;
         let mut best = f64::NEG_INFINITY;
         let mut mean = 0.0;
@@ -281,6 +282,21 @@ impl ParticleFilter {
         }
     }
 
+    /// The weighted covariance of (x, y, θ) about `about` (θ differences wrapped): how far the
+    /// cloud lets the estimate move.
+    pub fn covariance(&self, about: &Pose2) -> Matrix3<f64> {
+        let mut cov = Matrix3::zeros();
+        for (p, w) in self.poses.iter().zip(self.weights()) {
+            let d = Vector3::new(
+                p.x - about.x,
+                p.y - about.y,
+                wrap_angle(p.theta - about.theta),
+            );
+            cov += w * d * d.transpose();
+        }
+        cov
+    }
+
     /// §9.5: weighted mean; if the spread is over 0.5 m, the mean of the heaviest 0.25 m cluster.
     pub fn estimate(&self) -> Pose2 {
         let w = self.weights();
@@ -316,6 +332,25 @@ impl ParticleFilter {
             ),
             None => mean,
         }
+    }
+}
+
+/// Smallest spread a prior is given (0.03 m, 1°), so a cloud collapsed by resampling still
+/// admits the centimetres a scan match legitimately moves.
+const MIN_PRIOR_SIGMA: [f64; 3] = [0.03, 0.03, 0.017_453_292_519_943_295];
+
+/// The squared Mahalanobis distance of the step `from` → `to` under the covariance `cov` of
+/// (x, y, θ), widened by a small floor; infinite if the covariance is degenerate.
+pub fn step_mahalanobis2(from: &Pose2, to: &Pose2, cov: &Matrix3<f64>) -> f64 {
+    let floor = Matrix3::from_diagonal(&Vector3::from(MIN_PRIOR_SIGMA.map(|s| s * s)));
+    let d = Vector3::new(
+        to.x - from.x,
+        to.y - from.y,
+        wrap_angle(to.theta - from.theta),
+    );
+    match (cov + floor).try_inverse() {
+        Some(inv) => (d.transpose() * inv * d)[(0, 0)],
+        None => f64::INFINITY,
     }
 }
 
@@ -365,6 +400,30 @@ mod tests {
     use crate::slam::dynamic_grid::DynamicGrid;
     use crate::slam::likelihood_field::BeamModel;
     use rand::SeedableRng;
+
+    #[test]
+    fn covariance_is_the_spread_of_the_cloud() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let centre = Pose2::new(1.0, 2.0, 3.1);
+        let f = ParticleFilter::new(MclConfig::default(), centre, 0.2, 0.05, &mut rng);
+        let cov = f.covariance(&centre);
+        assert!((cov[(0, 0)].sqrt() - 0.2).abs() < 0.02, "{cov}");
+        assert!((cov[(1, 1)].sqrt() - 0.2).abs() < 0.02, "{cov}");
+        // θ differences wrap across ±π.
+        assert!((cov[(2, 2)].sqrt() - 0.05).abs() < 0.005, "{cov}");
+    }
+
+    #[test]
+    fn step_mahalanobis_adds_the_floor() {
+        let cov = Matrix3::from_diagonal(&Vector3::new(0.1f64.powi(2), 0.2f64.powi(2), 0.0));
+        let from = Pose2::new(0.0, 0.0, 0.0);
+        // 0.1² / (0.1² + 0.03²) = 0.917431…
+        let d2 = step_mahalanobis2(&from, &Pose2::new(0.1, 0.0, 0.0), &cov);
+        assert!((d2 - 0.917_431).abs() < 1e-6, "{d2}");
+        // A pure 1° turn with no spread in θ: one floor σ.
+        let d2 = step_mahalanobis2(&from, &Pose2::new(0.0, 0.0, 1f64.to_radians()), &cov);
+        assert!((d2 - 1.0).abs() < 1e-9, "{d2}");
+    }
 
     #[test]
     fn systematic_resampling_keeps_n_and_follows_weights() {
@@ -456,7 +515,7 @@ mod tests {
         );
         for _ in 0..5 {
             pf.predict(Some(&Pose2::identity()), &mut rng);
-            pf.correct(&field, &beams, &mut rng);
+            pf.correct(&field, &beams, MclConfig::default().temperature, &mut rng);
         }
         let e = pf.estimate();
         assert!(e.y.abs() < 0.06 && e.x.abs() < 0.1, "{e:?}");

@@ -10,7 +10,7 @@ use super::likelihood_field::{BeamModel, LikelihoodField};
 use super::local_map::LocalMap;
 use super::loop_closure::LoopCloser;
 use super::map_render::{render_keyframes, to_occupancy_map};
-use super::mcl::{BeamSet, Particle, ParticleFilter, mean_log_score};
+use super::mcl::{BeamSet, Particle, ParticleFilter, mean_log_score, step_mahalanobis2};
 use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{Candidate, PlaceIndex, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
@@ -764,6 +764,8 @@ impl Session {
         if !first {
             filter.predict(delta.as_ref(), &mut self.rng);
         }
+        let predicted = filter.estimate();
+        let prior_cov = filter.covariance(&predicted);
         timer.lap("predict");
 
         let max_range = returns.iter().map(|r| f64::from(r.1)).fold(0.0, f64::max);
@@ -795,7 +797,12 @@ impl Session {
             && let Some(field) = &self.field
             && field.occupied_cells() >= 50
         {
-            let c = filter.correct(field, &beams, &mut self.rng);
+            let tau = if meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some()) {
+                self.config.mcl.depth_temperature
+            } else {
+                self.config.mcl.temperature
+            };
+            let c = filter.correct(field, &beams, tau, &mut self.rng);
             best_score = Some(c.best_score);
             n_eff = c.n_eff;
         }
@@ -816,8 +823,11 @@ impl Session {
             let window = SearchWindow::new(r.window_xy_m, r.window_theta_rad);
             let registered = self.local_map.register(&query, &estimate, &window);
             match_score = registered.as_ref().map(|m| m.score);
+            // A match odometry cannot explain is a wrong one (a narrow view turning into new
+            // space), however well it scores.
             if let Some(m) = registered
                 && m.score >= r.min_score
+                && step_mahalanobis2(&predicted, &m.pose, &prior_cov) <= r.max_step_chi2
             {
                 filter.shift(&estimate, &m.pose);
                 estimate = m.pose;
@@ -835,13 +845,28 @@ impl Session {
         let mut elsewhere = None;
         if self.config.stages.kidnap_recovery && !self.kidnapped {
             let known = self.grid.known_fraction(beams.endpoints_at(&self.pose));
-            let judged = best_score.filter(|_| known >= self.config.kidnap.min_known_fraction);
+            let mut judged = best_score.filter(|_| known >= self.config.kidnap.min_known_fraction);
+            if judged.is_some_and(|s| s < self.config.kidnap.gamma) && self.frames_since_field > 0 {
+                // The field may predate the walls the last frames mapped: judge on a fresh one.
+                let field =
+                    LikelihoodField::build(&self.grid, self.pose.x, self.pose.y, radius, model);
+                let fresh = mean_log_score(&field, &beams, &self.pose).exp();
+                judged = judged.map(|s| s.max(fresh));
+                best_score = best_score.map(|s| s.max(fresh));
+                self.field = Some(field);
+                self.field_centre = self.pose;
+                self.frames_since_field = 0;
+            }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
             if let Some(m) = &meas
                 && kidnap_now.is_none()
             {
+                // Doubt needs evidence: beams contradicting mapped space, not beams that end in
+                // space never seen (a new room that looks like an old one).
                 let current = match_score.or(best_score);
-                if current.is_some_and(|c| c < self.config.kidnap.doubt_score) {
+                if known >= self.config.kidnap.min_known_fraction
+                    && current.is_some_and(|c| c < self.config.kidnap.doubt_score)
+                {
                     signature = self.signature(&frame);
                     elsewhere = self.place_elsewhere(m, signature.as_ref(), current);
                 }

@@ -14,7 +14,7 @@ mod refine;
 use crate::geometry::Pose2;
 use crate::sensors::Scan;
 use correlative::{LookupTables, Window};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use neighbours::NeighbourGrid;
 use refine::{RefineParams, agreeing, refine};
 use serde::{Deserialize, Serialize};
@@ -46,6 +46,10 @@ pub struct ScanMatcherConfig {
     pub agree_tolerance_m: f64,
     /// Floor of the residual standard deviation used to scale the information (default 0.01 m).
     pub min_sigma_m: f64,
+    /// A match whose weakest direction has less than this share of the strongest one's
+    /// information is refused (default 0.02): a plain wall or a corridor seen by a narrow
+    /// sensor pins the robot across it, not along it, and the search then slides anywhere.
+    pub min_constraint_ratio: f64,
 }
 
 impl Default for ScanMatcherConfig {
@@ -62,6 +66,7 @@ impl Default for ScanMatcherConfig {
             huber_m: 0.05,
             agree_tolerance_m: 0.1,
             min_sigma_m: 0.01,
+            min_constraint_ratio: 0.02,
         }
     }
 }
@@ -99,6 +104,9 @@ impl ScanMatcherConfig {
         if !positive(self.min_sigma_m) {
             return Err(MatchError::InvalidConfig("min_sigma_m"));
         }
+        if !(0.0..=1.0).contains(&self.min_constraint_ratio) {
+            return Err(MatchError::InvalidConfig("min_constraint_ratio"));
+        }
         Ok(())
     }
 }
@@ -135,12 +143,33 @@ pub struct MatchResult {
     pub response: f64,
     /// Information matrix of (x, y, θ) from the refinement (inverse covariance; m⁻², rad⁻²).
     pub information: Matrix3<f64>,
+    /// RMS distance of the query points from the query origin: the lever that turns a rotation
+    /// into a displacement, so that θ and x, y compare in metres.
+    pub lever_m: f64,
 }
 
 impl MatchResult {
     /// The covariance (inverse of the information), if the alignment constrains all three axes.
     pub fn covariance(&self) -> Option<Matrix3<f64>> {
         self.information.try_inverse()
+    }
+
+    /// The information of (x, y, lever·θ), in which all three axes are displacements.
+    fn scaled_information(&self) -> Matrix3<f64> {
+        let d = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / self.lever_m.max(0.1)));
+        d * self.information * d
+    }
+
+    /// How well the weakest direction is pinned, relative to the strongest: the smallest over
+    /// the largest eigenvalue of the scaled information (≈ 0 along a featureless corridor).
+    pub fn constraint_ratio(&self) -> f64 {
+        let e = self.scaled_information().symmetric_eigenvalues();
+        let (lo, hi) = (e.min(), e.max());
+        if hi > 0.0 && lo.is_finite() {
+            (lo / hi).max(0.0)
+        } else {
+            0.0
+        }
     }
 }
 
@@ -159,6 +188,8 @@ pub enum MatchError {
     InvalidGuess,
     #[error("too few point pairs to refine the alignment")]
     Degenerate,
+    #[error("the alignment leaves a direction free (constraint ratio {ratio:.4})")]
+    Unconstrained { ratio: f64 },
 }
 
 /// The points of a scan's returns in the base frame of a sensor mounted at `mount`.
@@ -323,13 +354,22 @@ impl ScanReference {
             &refined.pose,
             self.cfg.agree_tolerance_m,
         );
-        Ok(MatchResult {
+        let lever_m = (query.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>()
+            / query.len() as f64)
+            .sqrt();
+        let result = MatchResult {
             pose: refined.pose,
             score: agree as f64 / query.len() as f64,
             points: query.len(),
             response: 0.0,
             information: refined.information,
-        })
+            lever_m,
+        };
+        let ratio = result.constraint_ratio();
+        if ratio < self.cfg.min_constraint_ratio {
+            return Err(MatchError::Unconstrained { ratio });
+        }
+        Ok(result)
     }
 
     /// The fit score of `query` at `pose`, without moving it.

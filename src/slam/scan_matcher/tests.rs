@@ -95,15 +95,17 @@ fn a_corridor_is_uncertain_along_its_axis() {
     let walls = vec![([-30.0, -1.0], [30.0, -1.0]), ([-30.0, 1.0], [30.0, 1.0])];
     let p = Pose2::new(0.0, 0.0, 0.0);
     let s = scan_room(&walls, &p, 181, PI, 10.0, 0.005, 1);
-    let reference =
-        ScanReference::from_scan(&s, &Pose2::identity(), &ScanMatcherConfig::default()).unwrap();
+    let permissive = ScanMatcherConfig {
+        min_constraint_ratio: 0.0,
+        ..ScanMatcherConfig::default()
+    };
+    let reference = ScanReference::from_scan(&s, &Pose2::identity(), &permissive).unwrap();
     let q = scan_points(
         &scan_room(&walls, &p, 181, PI, 10.0, 0.005, 2),
         &Pose2::identity(),
     );
-    let r = reference
-        .refine_points(&q, &Pose2::new(0.0, 0.05, 0.01))
-        .unwrap();
+    let guess = Pose2::new(0.0, 0.05, 0.01);
+    let r = reference.refine_points(&q, &guess).unwrap();
     assert!(
         r.pose.y.abs() < 0.01 && r.pose.theta.abs() < 0.005,
         "{:?}",
@@ -111,6 +113,38 @@ fn a_corridor_is_uncertain_along_its_axis() {
     );
     let info = r.information;
     assert!(info[(1, 1)] > 100.0 * info[(0, 0)].max(1e-9), "{info}");
+    assert!(r.constraint_ratio() < 0.01, "{}", r.constraint_ratio());
+    // With the default floor the free axis makes the match refused, not slid.
+    let strict =
+        ScanReference::from_scan(&s, &Pose2::identity(), &ScanMatcherConfig::default()).unwrap();
+    assert!(matches!(
+        strict.refine_points(&q, &guess),
+        Err(MatchError::Unconstrained { .. })
+    ));
+}
+
+#[test]
+fn a_room_pins_every_direction() {
+    // A 6 × 4 m room seen from inside: both axes and the heading are held.
+    let walls = vec![
+        ([-3.0, -2.0], [3.0, -2.0]),
+        ([3.0, -2.0], [3.0, 2.0]),
+        ([3.0, 2.0], [-3.0, 2.0]),
+        ([-3.0, 2.0], [-3.0, -2.0]),
+    ];
+    let p = Pose2::new(0.5, 0.3, 0.2);
+    let cfg = ScanMatcherConfig::default();
+    let s = scan_room(&walls, &p, 361, 1.5 * PI, 10.0, 0.005, 1);
+    let reference = ScanReference::from_scan(&s, &Pose2::identity(), &cfg).unwrap();
+    let q = scan_points(
+        &scan_room(&walls, &p, 361, 1.5 * PI, 10.0, 0.005, 2),
+        &Pose2::identity(),
+    );
+    let r = reference
+        .refine_points(&q, &Pose2::new(0.03, -0.02, 0.01))
+        .unwrap();
+    assert!(r.constraint_ratio() > 0.1, "{}", r.constraint_ratio());
+    assert!(r.lever_m > 1.0 && r.lever_m < 4.0, "{}", r.lever_m);
 }
 
 #[test]
@@ -162,12 +196,22 @@ fn converges_on_real_carmen_pairs_with_1m_20deg_odometry_error() {
     ] {
         let scans = carmen_scans(log);
         let mut errs = Vec::new();
+        // A pair seen down a featureless corridor may be refused as unconstrained; that is an
+        // honest "cannot tell", not a wrong answer, as long as it stays rare.
+        let mut refused = 0usize;
         for (j, k) in (1..scans.len()).step_by(stride).enumerate() {
             let (p0, s0) = &scans[k - 1];
             let (p1, s1) = &scans[k];
             let truth = p0.between(p1);
             let guess = truth.compose(&offsets[j % offsets.len()]);
-            let r = match_scans(s0, s1, &Pose2::identity(), &guess, &window, &cfg).unwrap();
+            let r = match match_scans(s0, s1, &Pose2::identity(), &guess, &window, &cfg) {
+                Ok(r) => r,
+                Err(MatchError::Unconstrained { .. }) => {
+                    refused += 1;
+                    continue;
+                }
+                Err(e) => panic!("{log} {k}: {e}"),
+            };
             let (dt, dr) = errors(&r.pose, &truth);
             if std::env::var("DIKSLAM_DEBUG").is_ok() {
                 eprintln!(
@@ -188,5 +232,6 @@ fn converges_on_real_carmen_pairs_with_1m_20deg_odometry_error() {
             "{log}: {ok}/{} within 0.1 m / 2.5°, median {median:.3} m",
             errs.len()
         );
+        assert!(refused * 10 <= errs.len(), "{log}: {refused} refused");
     }
 }
