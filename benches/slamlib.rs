@@ -2,7 +2,7 @@
 //! CARMEN intel scans, 1 m / 20° wrong guess), the pose graph (1000 nodes with loops), and the
 //! whole engine per frame (500 particles, 541-beam scans, on a map it has built).
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use dikslam::datasets::CarmenLog;
 use dikslam::geometry::Pose2;
 use dikslam::sensors::{Frame, LidarConfig, Odometry, Scan};
@@ -203,24 +203,29 @@ fn bench_session(c: &mut Criterion) {
     cfg.sensors.lidar = Some(LidarConfig::default());
     cfg.mcl.particles = 500;
     let Ok(mut session) = Session::new(cfg) else {
+        eprintln!("bench_session: the session configuration was refused");
         return;
     };
     // Three laps first, so the map, the keyframes and the pose graph exist.
-    let mut k = 0;
-    while k < 360 {
-        if session.process(lap_frame(k)).is_err() {
+    for k in 0..360 {
+        if let Err(e) = session.process(lap_frame(k)) {
+            eprintln!("bench_session: warm-up frame {k} refused: {e}");
             return;
         }
-        k += 1;
     }
+    let mut k = 360;
+    // The frame is made outside the timed part; the run continues lap after lap.
     c.bench_function(
         "Session::process per frame, 500 particles, 541 beams, mapped room",
         |b| {
-            b.iter(|| {
-                let r = session.process(black_box(lap_frame(k)));
-                k += 1;
-                r
-            })
+            b.iter_batched(
+                || {
+                    k += 1;
+                    lap_frame(k - 1)
+                },
+                |frame| session.process(black_box(frame)),
+                BatchSize::SmallInput,
+            )
         },
     );
 }

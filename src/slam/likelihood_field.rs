@@ -20,72 +20,81 @@ impl BeamModel {
     }
 }
 
-/// 1-D squared distance transform of `f` (0 at sites, a large value elsewhere) into `out`.
-fn edt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
-    let n = f.len();
-    if n == 0 {
-        return;
-    }
-    let mut k = 0usize;
-    v[0] = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    for q in 1..n {
-        let fq = f[q] + (q * q) as f64;
-        let mut s;
-        loop {
-            let p = v[k];
-            s = (fq - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
-            if s <= z[k] && k > 0 {
-                k -= 1;
-            } else {
-                break;
-            }
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for (q, o) in out.iter_mut().enumerate() {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let p = v[k];
-        let d = q as f64 - p as f64;
-        *o = d * d + f[p];
-    }
-}
-
-/// Exact squared Euclidean distance (in cells²) to the nearest `true` of a `w`×`h` mask.
-pub fn squared_edt(mask: &[bool], w: usize, h: usize) -> Vec<f64> {
+/// Squared distance (in cells²) to the nearest `true` of a `w`×`h` row-major mask, exact
+/// wherever it is below `cap`; a cell farther than that may get any value ≥ `cap`.
+pub fn squared_edt(mask: &[bool], w: usize, h: usize, cap: f64) -> Vec<f64> {
     const FAR: f64 = 1e12;
-    let mut grid: Vec<f64> = mask.iter().map(|&m| if m { 0.0 } else { FAR }).collect();
-    let n = w.max(h);
-    let mut f = vec![0.0; n];
-    let mut out = vec![0.0; n];
-    let mut v = vec![0usize; n];
-    let mut z = vec![0.0; n + 1];
-    for x in 0..w {
-        // A column without sites stays FAR.
-        if !(0..h).any(|y| mask[y * w + x]) {
+    if w == 0 || h == 0 {
+        return Vec::new();
+    }
+    let columns = column_distances(mask, w, h);
+    let mut out = vec![FAR; w * h];
+    // Felzenszwalb–Huttenlocher along each row, over the parabolas of the cells whose column
+    // distance is below the cap: a farther one cannot give a distance below the cap.
+    let mut sites: Vec<(f64, f64)> = Vec::with_capacity(w);
+    let mut starts: Vec<f64> = Vec::with_capacity(w);
+    for (row, out_row) in columns.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+        sites.clear();
+        starts.clear();
+        for (q, &g) in row.iter().enumerate() {
+            let fq = f64::from(g) * f64::from(g);
+            if fq >= cap {
+                continue;
+            }
+            let q = q as f64;
+            let mut s = f64::NEG_INFINITY;
+            while let Some(&(p, fp)) = sites.last() {
+                s = ((fq + q * q) - (fp + p * p)) / (2.0 * (q - p));
+                if sites.len() > 1 && starts.last().is_some_and(|&z| s <= z) {
+                    sites.pop();
+                    starts.pop();
+                } else {
+                    break;
+                }
+            }
+            sites.push((q, fq));
+            starts.push(s);
+        }
+        if sites.is_empty() {
             continue;
         }
-        for y in 0..h {
-            f[y] = grid[y * w + x];
-        }
-        edt_1d(&f[..h], &mut out[..h], &mut v, &mut z);
-        for y in 0..h {
-            grid[y * w + x] = out[y];
+        let mut k = 0;
+        for (q, o) in out_row.iter_mut().enumerate() {
+            let q = q as f64;
+            while k + 1 < sites.len() && starts[k + 1] < q {
+                k += 1;
+            }
+            let (p, fp) = sites[k];
+            *o = (q - p) * (q - p) + fp;
         }
     }
+    out
+}
+
+/// Cells from each cell to the nearest `true` in its column (saturating far from any), by a
+/// sweep up and a sweep down the rows.
+fn column_distances(mask: &[bool], w: usize, h: usize) -> Vec<u32> {
+    const FAR: u32 = u32::MAX / 2;
+    let mut g = vec![FAR; w * h];
     for y in 0..h {
-        f[..w].copy_from_slice(&grid[y * w..y * w + w]);
-        edt_1d(&f[..w], &mut out[..w], &mut v, &mut z);
-        grid[y * w..y * w + w].copy_from_slice(&out[..w]);
+        for x in 0..w {
+            let i = y * w + x;
+            g[i] = if mask[i] {
+                0
+            } else if y > 0 {
+                g[i - w].saturating_add(1).min(FAR)
+            } else {
+                FAR
+            };
+        }
     }
-    grid
+    for y in (0..h.saturating_sub(1)).rev() {
+        let (head, tail) = g.split_at_mut((y + 1) * w);
+        for (cell, below) in head[y * w..].iter_mut().zip(&tail[..w]) {
+            *cell = (*cell).min(below.saturating_add(1));
+        }
+    }
+    g
 }
 
 /// The inclusive box (x0, y0, x1, y1) around the `true` cells of a row-major mask `width`
@@ -164,10 +173,10 @@ impl LikelihoodField {
         model: BeamModel,
         occupied_cells: usize,
     ) -> Self {
-        let sq = squared_edt(mask, width, height);
         // Squared distances between cell centres are whole numbers of cells², so the distance
         // and the score of every cell come from a table over d² up to d_max².
         let cap = ((model.d_max_m / resolution_m).powi(2).ceil() as usize).min(1 << 20);
+        let sq = squared_edt(mask, width, height, cap as f64);
         let table: Vec<(f32, f32)> = (0..=cap)
             .map(|d2| {
                 let d = ((d2 as f64).sqrt() * resolution_m).min(model.d_max_m);
@@ -262,7 +271,21 @@ mod tests {
         for &(x, y) in &[(0, 0), (12, 8), (5, 4), (6, 4), (2, 7)] {
             mask[y * w + x] = true;
         }
-        assert_eq!(squared_edt(&mask, w, h), brute(&mask, w, h));
+        assert_eq!(squared_edt(&mask, w, h, 1e9), brute(&mask, w, h));
+        // Below the cap the distances stay exact; beyond it they only stay at or over it.
+        let capped = squared_edt(&mask, w, h, 5.0);
+        for (c, b) in capped.iter().zip(brute(&mask, w, h)) {
+            assert!(if b < 5.0 { *c == b } else { *c >= 5.0 }, "{c} {b}");
+        }
+    }
+
+    #[test]
+    fn edt_of_an_empty_mask_is_far_everywhere() {
+        assert!(
+            squared_edt(&[false; 12], 4, 3, 100.0)
+                .iter()
+                .all(|&d| d >= 100.0)
+        );
     }
 
     #[test]

@@ -1,9 +1,64 @@
 //! Correlative scan matching (after Olson 2009): the reference points are rasterised into a
 //! Gaussian-blurred hit grid (the fine look-up table) and a coarse table whose cell holds the
-//! maximum of the fine cells a coarse translation step can reach, an upper bound that lets the
-//! exhaustive search over (x, y, θ) skip most fine evaluations without losing the optimum.
+//! maximum of the fine cells a coarse translation step can reach, and a top table the same over
+//! [`TOP_FACTOR`] coarse steps: upper bounds that let the exhaustive branch-and-bound search over
+//! (x, y, θ) skip most evaluations without losing the optimum.
 
-/// The two look-up tables over the reference's bounding box (plus a margin).
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Coarse steps per top-level block of the search.
+const TOP_FACTOR: usize = 4;
+
+/// A block of shifts of one rotation in the branch-and-bound search, ordered by its bound
+/// (then lower rotation, x, y first; a coarse block before a top block of the same bound).
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    bound: f32,
+    top: bool,
+    theta: usize,
+    dx: i32,
+    dy: i32,
+}
+
+impl Node {
+    fn new(bound: f32, top: bool, theta: usize, dx: i32, dy: i32) -> Self {
+        Self {
+            bound,
+            top,
+            theta,
+            dx,
+            dy,
+        }
+    }
+}
+
+impl Ord for Node {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.bound
+            .total_cmp(&o.bound)
+            .then(o.top.cmp(&self.top))
+            .then(o.theta.cmp(&self.theta))
+            .then(o.dx.cmp(&self.dx))
+            .then(o.dy.cmp(&self.dy))
+    }
+}
+
+impl PartialOrd for Node {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl PartialEq for Node {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+
+impl Eq for Node {}
+
+/// The look-up tables over the reference's bounding box (plus a margin).
 #[derive(Debug, Clone)]
 pub(crate) struct LookupTables {
     origin: [f64; 2],
@@ -12,6 +67,7 @@ pub(crate) struct LookupTables {
     rows: usize,
     fine: Vec<f32>,
     coarse: Vec<f32>,
+    top: Vec<f32>,
     /// Fine cells per coarse translation step.
     pub(crate) step_cells: usize,
 }
@@ -37,42 +93,51 @@ pub(crate) struct Window {
     pub(crate) theta_step_rad: f64,
 }
 
-/// out[k] = max of src[k .. k+step) along one line (`len` values from `start`, `stride` apart),
-/// the window cut at the line's end. Van Herk / Gil-Werman: three comparisons per value.
-fn forward_window_max(
-    src: &[f32],
-    out: &mut [f32],
-    start: usize,
-    stride: usize,
-    len: usize,
-    step: usize,
-) {
-    let at = |k: usize| start + k * stride;
-    // suffix[k]: max from k to the end of k's block; prefix[k]: max from k's block start to k.
-    let mut suffix = vec![0f32; len];
-    let mut prefix = vec![0f32; len];
-    for b in (0..len).step_by(step) {
-        let end = (b + step).min(len);
-        let mut m = 0f32;
-        for k in b..end {
-            m = m.max(src[at(k)]);
-            prefix[k] = m;
-        }
-        let mut m = 0f32;
-        for k in (b..end).rev() {
-            m = m.max(src[at(k)]);
-            suffix[k] = m;
-        }
+/// dst[i] = max(src[i], src[i + offset]), or src[i] where i + offset runs past the end.
+fn shifted_max(src: &[f32], dst: &mut [f32], offset: usize) {
+    let k = src.len().saturating_sub(offset);
+    for ((d, a), b) in dst[..k]
+        .iter_mut()
+        .zip(&src[..k])
+        .zip(&src[offset.min(src.len())..])
+    {
+        *d = a.max(*b);
     }
-    for k in 0..len {
-        let last = (k + step - 1).min(len - 1);
-        // In k's own block the window runs to the block's end: the suffix alone.
-        out[at(k)] = if last / step == k / step {
-            suffix[k]
+    dst[k..].copy_from_slice(&src[k..]);
+}
+
+/// Replaces every value of `data`, lines of `line` values, by the maximum of the `window` values
+/// `unit` apart from it, along its line or (`across`) down the lines, the window cut at the end.
+/// Doubling: ⌈log₂ window⌉ contiguous passes.
+fn window_max(data: &mut Vec<f32>, line: usize, across: bool, unit: usize, window: usize) {
+    let mut scratch = vec![0f32; data.len()];
+    let mut pass = |data: &mut Vec<f32>, span: usize| {
+        if across {
+            shifted_max(data, &mut scratch, span * unit * line);
         } else {
-            suffix[k].max(prefix[last])
-        };
+            for (s, d) in data.chunks_exact(line).zip(scratch.chunks_exact_mut(line)) {
+                shifted_max(s, d, span * unit);
+            }
+        }
+        std::mem::swap(data, &mut scratch);
+    };
+    let mut span = 1;
+    while span * 2 <= window {
+        pass(data, span);
+        span *= 2;
     }
+    // The window is the span-long maxima at k and at k + window − span (which overlap).
+    if window > span {
+        pass(data, window - span);
+    }
+}
+
+/// The maximum of `table` at (c + i·unit, r + j·unit) for i, j < `window`, at every (c, r).
+fn block_max(table: &[f32], cols: usize, unit: usize, window: usize) -> Vec<f32> {
+    let mut out = table.to_vec();
+    window_max(&mut out, cols, false, unit, window);
+    window_max(&mut out, cols, true, unit, window);
+    out
 }
 
 impl LookupTables {
@@ -138,15 +203,10 @@ impl LookupTables {
             }
         }
         let step = step_cells.max(1);
-        // coarse(c, r) = max of fine over [c, c+step) × [r, r+step): separable running maxima.
-        let mut along_x = vec![0f32; cols * rows];
-        for r in 0..rows {
-            forward_window_max(&fine, &mut along_x, r * cols, 1, cols, step);
-        }
-        let mut coarse = vec![0f32; cols * rows];
-        for c in 0..cols {
-            forward_window_max(&along_x, &mut coarse, c, cols, rows, step);
-        }
+        // coarse: the maximum of fine over [c, c+step) × [r, r+step); top: of coarse over
+        // TOP_FACTOR steps, so of fine over TOP_FACTOR·step cells.
+        let coarse = block_max(&fine, cols, 1, step);
+        let top = block_max(&coarse, cols, step, TOP_FACTOR);
         Some(Self {
             origin,
             res_m,
@@ -154,6 +214,7 @@ impl LookupTables {
             rows,
             fine,
             coarse,
+            top,
             step_cells: step,
         })
     }
@@ -171,17 +232,17 @@ impl LookupTables {
         s
     }
 
-    /// Upper bound of `fine_sum` over the shifts [dx, dx+step) × [dy, dy+step). A block that
-    /// starts left of (or below) the grid but reaches into it is bounded by the first cell.
+    /// Upper bound of `fine_sum` over the shifts [dx, dx+step) × [dy, dy+step) from `table`,
+    /// the block maxima over `step` cells. A block that starts left of (or below) the grid but
+    /// reaches into it is bounded by the first cell.
     #[inline]
-    fn coarse_sum(&self, cells: &[(i32, i32)], dx: i32, dy: i32) -> f32 {
-        let step = self.step_cells as i32;
+    fn bound_sum(&self, table: &[f32], step: i32, cells: &[(i32, i32)], dx: i32, dy: i32) -> f32 {
         let mut s = 0f32;
         for &(cx, cy) in cells {
             let (c, r) = (cx + dx, cy + dy);
             if c > -step && r > -step && c < self.cols as i32 && r < self.rows as i32 {
                 let (c, r) = (c.max(0) as usize, r.max(0) as usize);
-                s += self.coarse[r * self.cols + c];
+                s += table[r * self.cols + c];
             }
         }
         s
@@ -196,6 +257,8 @@ impl LookupTables {
         let n_x = (w.half_x_m / self.res_m).ceil() as i32;
         let n_y = (w.half_y_m / self.res_m).ceil() as i32;
         let step = self.step_cells as i32;
+        let top_step = step * TOP_FACTOR as i32;
+        let (end_x, end_y) = (2 * n_x + 1, 2 * n_y + 1);
         let mut candidates: Vec<(f32, usize, i32, i32)> = Vec::new();
         let mut rotated_cells: Vec<Vec<(i32, i32)>> = Vec::new();
         let base_x = w.x - f64::from(n_x) * self.res_m;
@@ -215,32 +278,40 @@ impl LookupTables {
                 })
                 .collect();
             let ti = rotated_cells.len();
-            let mut dy = 0;
-            while dy <= 2 * n_y {
-                let mut dx = 0;
-                while dx <= 2 * n_x {
-                    let bound = self.coarse_sum(&cells, dx, dy);
+            for dy in (0..end_y).step_by(top_step as usize) {
+                for dx in (0..end_x).step_by(top_step as usize) {
+                    let bound = self.bound_sum(&self.top, top_step, &cells, dx, dy);
                     candidates.push((bound, ti, dx, dy));
-                    dx += step;
                 }
-                dy += step;
             }
             rotated_cells.push(cells);
         }
-        candidates.sort_by(|a, b| {
-            b.0.total_cmp(&a.0)
-                .then(a.1.cmp(&b.1))
-                .then(a.2.cmp(&b.2))
-                .then(a.3.cmp(&b.3))
-        });
+        // Best first over both levels: a top block opens into its coarse blocks, a coarse block
+        // into its fine shifts; nothing whose bound does not beat the best so far is opened.
+        let mut open: BinaryHeap<Node> = candidates
+            .into_iter()
+            .map(|(bound, ti, dx, dy)| Node::new(bound, true, ti, dx, dy))
+            .collect();
         let mut best: Option<(f32, usize, i32, i32)> = None;
-        for &(bound, ti, cx0, cy0) in &candidates {
-            if best.is_some_and(|b| bound <= b.0) {
+        while let Some(node) = open.pop() {
+            if best.is_some_and(|b| node.bound <= b.0) {
                 break;
             }
+            let (ti, x0, y0) = (node.theta, node.dx, node.dy);
             let cells = &rotated_cells[ti];
-            for dy in cy0..(cy0 + step).min(2 * n_y + 1) {
-                for dx in cx0..(cx0 + step).min(2 * n_x + 1) {
+            if node.top {
+                for cy0 in (y0..(y0 + top_step).min(end_y)).step_by(step as usize) {
+                    for cx0 in (x0..(x0 + top_step).min(end_x)).step_by(step as usize) {
+                        let bound = self.bound_sum(&self.coarse, step, cells, cx0, cy0);
+                        if best.is_none_or(|b| bound > b.0) {
+                            open.push(Node::new(bound, false, ti, cx0, cy0));
+                        }
+                    }
+                }
+                continue;
+            }
+            for dy in y0..(y0 + step).min(end_y) {
+                for dx in x0..(x0 + step).min(end_x) {
                     let v = self.fine_sum(cells, dx, dy);
                     if best.is_none_or(|b| v > b.0) {
                         best = Some((v, ti, dx, dy));
@@ -262,24 +333,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn matches_the_direct_maximum_for_every_step_and_stride() {
-        let src: Vec<f32> = (0..37).map(|i| ((i * 7919) % 23) as f32).collect();
-        for step in 1..9 {
-            let mut out = vec![0f32; src.len()];
-            forward_window_max(&src, &mut out, 0, 1, src.len(), step);
+    fn window_max_matches_the_direct_maximum_for_every_window_and_stride() {
+        let src: Vec<f32> = (0..36).map(|i| ((i * 7919) % 23) as f32).collect();
+        for window in 1..13 {
+            // Along lines of 9, and across the 4 lines.
+            let mut along = src.clone();
+            window_max(&mut along, 9, false, 1, window);
+            let mut across = src.clone();
+            window_max(&mut across, 9, true, 1, window);
             for k in 0..src.len() {
-                let end = (k + step).min(src.len());
-                let direct = src[k..end].iter().copied().fold(0.0, f32::max);
-                assert_eq!(out[k], direct, "step {step} at {k}");
+                let (line, at) = (k / 9, k % 9);
+                let end = (at + window).min(9);
+                let direct = src[line * 9 + at..line * 9 + end].iter().copied();
+                assert_eq!(along[k], direct.fold(0.0, f32::max), "{window} at {k}");
+                let down = (line..(line + window).min(4)).map(|l| src[l * 9 + at]);
+                assert_eq!(across[k], down.fold(0.0, f32::max), "{window} at {k}");
             }
+            // Every second value along the line.
+            let mut spaced = src.clone();
+            window_max(&mut spaced, 9, false, 2, window);
+            let direct = (0..window).map(|i| 2 * i).take_while(|&i| i < 9);
+            let direct = direct.map(|i| src[i]).fold(0.0, f32::max);
+            assert_eq!(spaced[0], direct, "{window} spaced");
         }
-        // A column of a 3-wide grid: every third value from 1.
-        let mut out = vec![0f32; src.len()];
-        forward_window_max(&src, &mut out, 1, 3, 12, 4);
-        assert_eq!(
-            out[1],
-            [1, 4, 7, 10].iter().map(|&i| src[i]).fold(0.0, f32::max)
-        );
     }
 
     #[test]
@@ -293,12 +369,66 @@ mod tests {
                 for dr in 0..4 {
                     for dc in 0..4 {
                         if r + dr < t.rows && c + dc < t.cols {
-                            assert!(t.coarse[r * t.cols + c] >= t.fine[(r + dr) * t.cols + c + dc]);
+                            let fine = t.fine[(r + dr) * t.cols + c + dc];
+                            assert!(t.coarse[r * t.cols + c] >= fine);
+                            assert!(t.top[r * t.cols + c] >= fine);
                         }
                     }
                 }
             }
         }
+    }
+
+    #[test]
+    fn search_finds_the_exhaustive_maximum() {
+        let pts: Vec<[f64; 2]> = (0..80)
+            .map(|i| {
+                let a = i as f64 * 0.08;
+                [a.cos() * (3.0 + (5.0 * a).sin()), a.sin() * 2.5]
+            })
+            .collect();
+        let t = LookupTables::new(&pts, 0.05, 0.05, 4, 1 << 20).unwrap();
+        let query: Vec<[f64; 2]> = pts.iter().step_by(2).map(|p| [p[0] + 0.1, p[1]]).collect();
+        let w = Window {
+            x: 0.05,
+            y: -0.1,
+            theta: 0.03,
+            half_x_m: 1.0,
+            half_y_m: 0.7,
+            half_theta_rad: 0.06,
+            theta_step_rad: 0.02,
+        };
+        let r = t.search(&query, &w).unwrap();
+        // Every shift of every rotation, with the search's own discretisation.
+        let n_theta = (w.half_theta_rad / w.theta_step_rad).ceil() as i64;
+        let n_x = (w.half_x_m / t.res_m).ceil() as i32;
+        let n_y = (w.half_y_m / t.res_m).ceil() as i32;
+        let base_x = w.x - f64::from(n_x) * t.res_m;
+        let base_y = w.y - f64::from(n_y) * t.res_m;
+        let mut best = 0f32;
+        for k in -n_theta..=n_theta {
+            let (s, c) = (w.theta + k as f64 * w.theta_step_rad).sin_cos();
+            let cells: Vec<(i32, i32)> = query
+                .iter()
+                .map(|p| {
+                    let x = c * p[0] - s * p[1] + base_x;
+                    let y = s * p[0] + c * p[1] + base_y;
+                    (
+                        ((x - t.origin[0]) / t.res_m).floor() as i32,
+                        ((y - t.origin[1]) / t.res_m).floor() as i32,
+                    )
+                })
+                .collect();
+            for dy in 0..=2 * n_y {
+                for dx in 0..=2 * n_x {
+                    best = best.max(t.fine_sum(&cells, dx, dy));
+                }
+            }
+        }
+        assert!(
+            (r.response - f64::from(best) / query.len() as f64).abs() < 1e-6,
+            "{r:?} {best}"
+        );
     }
 
     #[test]
