@@ -130,6 +130,9 @@ pub struct DynamicGrid {
     scan_counter: u32,
     /// Cells whose state changed in the last update, for deciding when to rebuild fields.
     changed_last_update: usize,
+    /// Cells that became or stopped being occupied in the last update (likelihood fields see
+    /// only those).
+    occupied_flips_last_update: usize,
     /// Cells that reached [`SETTLED_STREAK`] since the last [`DynamicGrid::take_settled`],
     /// recorded only when asked for (change detection reads them).
     settled: Option<Vec<CellIndex>>,
@@ -157,6 +160,7 @@ impl DynamicGrid {
             epoch_s: None,
             scan_counter: 0,
             changed_last_update: 0,
+            occupied_flips_last_update: 0,
             settled: None,
         }
     }
@@ -266,6 +270,11 @@ impl DynamicGrid {
         self.changed_last_update
     }
 
+    /// Number of cells that became or stopped being occupied in the last scan insertion.
+    pub fn occupied_flips_last_update(&self) -> usize {
+        self.occupied_flips_last_update
+    }
+
     /// The occupied cells of the `width`×`height` window whose lower-left cell is `lo`, as a
     /// row-major mask, with their count. Walks chunks, not cells, so empty space is cheap.
     pub fn occupied_mask(&self, lo: CellIndex, width: usize, height: usize) -> (Vec<bool>, usize) {
@@ -325,8 +334,9 @@ impl DynamicGrid {
     }
 
     /// Applies one observation (`hit` or miss) at time `stamp_s` to a cell, unless the cell was
-    /// already updated by the current scan. Returns whether the state changed.
-    fn observe(&mut self, c: CellIndex, hit: bool, stamp_s: f64) -> bool {
+    /// already updated by the current scan. Returns whether the state changed, and whether it
+    /// changed into or out of occupied.
+    fn observe(&mut self, c: CellIndex, hit: bool, stamp_s: f64) -> (bool, bool) {
         let epoch = *self.epoch_s.get_or_insert(stamp_s);
         let t = (stamp_s - epoch) as f32;
         let (k, i) = split(c);
@@ -336,7 +346,7 @@ impl DynamicGrid {
         let scan_id = self.scan_counter;
         let cell = &mut self.chunks.entry(k).or_insert_with(Chunk::new).cells[i];
         if cell.scan_id == scan_id && cell.t_last >= 0.0 {
-            return false;
+            return (false, false);
         }
         let before = if cell.t_last >= 0.0 {
             state_of(cell.log_odds)
@@ -369,7 +379,8 @@ impl DynamicGrid {
         {
             s.push(c);
         }
-        after != before
+        let occupied = CellState::Occupied;
+        (after != before, (after == occupied) != (before == occupied))
     }
 
     /// Inserts a scan taken from sensor pose `sensor` (in the map frame): misses along each
@@ -413,10 +424,12 @@ impl DynamicGrid {
             });
         }
         set_surface_tangents(&mut rays);
-        let mut changed = 0;
+        let (mut changed, mut flips) = (0, 0);
         for ray in &rays {
-            if ray.hit && self.observe(ray.end, true, stamp_s) {
-                changed += 1;
+            if ray.hit {
+                let (state_changed, flipped) = self.observe(ray.end, true, stamp_s);
+                changed += usize::from(state_changed);
+                flips += usize::from(flipped);
             }
         }
         let mut cells = Vec::new();
@@ -435,12 +448,13 @@ impl DynamicGrid {
                         continue;
                     }
                 }
-                if self.observe(c, false, stamp_s) {
-                    changed += 1;
-                }
+                let (state_changed, flipped) = self.observe(c, false, stamp_s);
+                changed += usize::from(state_changed);
+                flips += usize::from(flipped);
             }
         }
         self.changed_last_update = changed;
+        self.occupied_flips_last_update = flips;
         changed
     }
 }

@@ -183,6 +183,10 @@ impl Timer {
     }
 }
 
+/// Occupied cells that may appear or vanish before the likelihood field is rebuilt early (it
+/// sees nothing else of the grid; free space and unknown cells do not count).
+const FIELD_MAX_FLIPS: usize = 100;
+
 /// One robot run: the engine's whole state.
 pub struct Session {
     config: SessionConfig,
@@ -191,6 +195,8 @@ pub struct Session {
     field: Option<LikelihoodField>,
     field_centre: Pose2,
     frames_since_field: usize,
+    /// Cells that became or stopped being occupied since the field was built.
+    flips_since_field: usize,
     filter: Option<ParticleFilter>,
     pose: Pose2,
     status: TrackingStatus,
@@ -280,6 +286,7 @@ impl Session {
             field: None,
             field_centre: Pose2::identity(),
             frames_since_field: 0,
+            flips_since_field: 0,
             filter: None,
             pose: Pose2::identity(),
             status: TrackingStatus::Initialising,
@@ -775,7 +782,7 @@ impl Session {
         let prior = filter.estimate();
         let need_field = self.field.is_none()
             || self.frames_since_field >= self.config.mcl.field_every_frames
-            || self.grid.changed_last_update() > 200
+            || self.flips_since_field > FIELD_MAX_FLIPS
             || prior.distance(&self.field_centre) > radius / 4.0;
         if need_field && !beams.is_empty() {
             self.field = Some(LikelihoodField::build(
@@ -783,6 +790,7 @@ impl Session {
             ));
             self.field_centre = prior;
             self.frames_since_field = 0;
+            self.flips_since_field = 0;
         } else {
             self.frames_since_field += 1;
         }
@@ -908,6 +916,7 @@ impl Session {
                 m.clear_ranges_m.as_deref(),
                 stamp,
             );
+            self.flips_since_field += self.grid.occupied_flips_last_update();
         }
         let settled = self.grid.take_settled();
         self.changes.observe(&self.grid, &settled);
