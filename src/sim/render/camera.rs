@@ -4,10 +4,12 @@
 //! intersection); a tilted camera casts per pixel. The pixels of a wall column share their
 //! 2-D position, so lamp shadow rays reuse their 2-D crossings down the column. Depth is the optical-axis distance `z`.
 
-use super::floor_cache::{FloorCache, Lookup};
+use super::floor_cache::FloorCache;
 use super::floor_light::shade_from_lattice;
-use super::lighting::{Lighting, Lights, Shade, SurfacePoint, shade};
+use super::lattice::Lookup;
+use super::lighting::{Direct, Lighting, Lights, Shade, SurfacePoint, finish, shade};
 use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
+use super::wall_cache::WallCache;
 use crate::geometry::{CameraIntrinsics, Pose3};
 
 /// Farthest horizontal distance a camera ray is followed, metres.
@@ -126,8 +128,12 @@ pub fn render(
     };
     let lights = Lights::from(lighting);
     scratch.lamp_memo.begin_frame();
-    let mut floor = std::mem::take(&mut scratch.floor_cache);
-    floor.begin_frame(scene, &lights);
+    let mut caches = Caches {
+        floor: std::mem::take(&mut scratch.floor_cache),
+        walls: std::mem::take(&mut scratch.wall_cache),
+    };
+    caches.floor.begin_frame(scene, &lights);
+    caches.walls.begin_frame(scene, &lights);
     let r = pose.rotation.to_rotation_matrix();
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
@@ -175,7 +181,7 @@ pub fn render(
             let dn = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let view_dir = [-d[0] / dn, -d[1] / dn, -d[2] / dn];
             let (shade_out, depth_ok, normal) =
-                shade_surface(scene, &lights, surf, p, view_dir, &mut floor, scratch);
+                shade_surface(scene, &lights, surf, p, view_dir, &mut caches, scratch);
             let idx = v * w + u;
             let cos = normal[0] * view_dir[0] + normal[1] * view_dir[1] + normal[2] * view_dir[2];
             if depth_ok {
@@ -189,7 +195,8 @@ pub fn render(
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
-    scratch.floor_cache = floor;
+    scratch.floor_cache = caches.floor;
+    scratch.wall_cache = caches.walls;
     view
 }
 
@@ -200,6 +207,12 @@ fn to_byte(c: f32) -> u8 {
     (f64::from(y) + 0.5) as u8
 }
 
+/// The light lattices of the floor and the walls, taken out of the scratch for a frame.
+struct Caches {
+    floor: FloorCache,
+    walls: WallCache,
+}
+
 /// Colour, whether the depth sensor sees the surface, and the surface normal.
 fn shade_surface(
     scene: &Scene,
@@ -207,7 +220,7 @@ fn shade_surface(
     surf: Surf,
     p: [f64; 3],
     view: [f64; 3],
-    floor: &mut FloorCache,
+    caches: &mut Caches,
     scratch: &mut Scratch,
 ) -> (Shade, bool, [f64; 3]) {
     let emissive = |rgb: [f32; 3]| Shade {
@@ -216,10 +229,15 @@ fn shade_surface(
         highlight: false,
     };
     let mut lattice = Lookup::NONE;
+    let mut ambient_only = false;
+    let cell = scene.grid.cell_of(p[0], p[1]);
+    let mut lamps: &[u32] = cell.map_or(&[], |c| &scene.grid.lamps[c]);
     let (mat_idx, uv, salt, n) = match surf {
         Surf::Floor => {
-            if let Some(cell) = scene.grid.cell_of(p[0], p[1]) {
-                lattice = floor.lookup(scene, lighting, cell, p[0], p[1], scratch);
+            if let Some(cell) = cell {
+                lattice = caches
+                    .floor
+                    .lookup(scene, lighting, cell, p[0], p[1], scratch);
             }
             let (floor_mat, _) = scene.zone_materials(p[0], p[1]);
             (floor_mat, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
@@ -228,26 +246,29 @@ fn shade_surface(
             let (_, ceiling) = scene.zone_materials(p[0], p[1]);
             let n = [0.0, 0.0, -1.0];
             let lamp_here = lighting.lamps_on
-                && scene.grid.cell_of(p[0], p[1]).is_some_and(|cell| {
-                    scene.grid.lamps[cell].iter().any(|&li| {
-                        let l = &scene.lamps[li as usize];
-                        (l.pos[0] - p[0]).abs() < LAMP_PANEL_M
-                            && (l.pos[1] - p[1]).abs() < LAMP_PANEL_M
-                    })
+                && lamps.iter().any(|&li| {
+                    let l = &scene.lamps[li as usize];
+                    (l.pos[0] - p[0]).abs() < LAMP_PANEL_M && (l.pos[1] - p[1]).abs() < LAMP_PANEL_M
                 });
             if lamp_here {
                 return (emissive([0.98, 0.98, 0.95]), true, n);
             }
+            // No lamp above it and the sun below it: ambient light only.
+            ambient_only = scene.lamp_top <= p[2];
             (ceiling, (p[0], p[1]), 13, n)
         }
         Surf::Wall { wi, hit, surface } => {
             let wall = &scene.walls[wi as usize];
             let n = [hit.normal[0], hit.normal[1], 0.0];
+            if let WallSurface::Window(m) = surface {
+                let a = scene.materials[m as usize].albedo;
+                return (emissive(a), false, n);
+            }
+            (lattice, lamps) =
+                caches
+                    .walls
+                    .lookup(scene, lighting, wi as usize, hit.left, hit.s, p[2], scratch);
             match surface {
-                WallSurface::Window(m) => {
-                    let a = scene.materials[m as usize].albedo;
-                    return (emissive(a), false, n);
-                }
                 WallSurface::ClosedDoor(m) => (m, (hit.s, p[2]), u64::from(wi) * 2 + 1, n),
                 _ => (
                     wall.material_at(hit.s, p[2], hit.left),
@@ -289,8 +310,27 @@ fn shade_surface(
     );
     let sp = SurfacePoint { p, n, view };
     let shaded = match lattice.light {
-        Some(light) => shade_from_lattice(scene, lighting, &sp, mat, albedo, lattice.known, light),
-        None => shade(scene, lighting, &sp, mat, albedo, lattice.known, scratch),
+        _ if ambient_only => finish(scene, albedo, Direct::default(), [0.0; 2]),
+        Some(light) => shade_from_lattice(
+            scene,
+            lighting,
+            &sp,
+            mat_idx,
+            albedo,
+            lamps,
+            lattice.known,
+            light,
+        ),
+        None => shade(
+            scene,
+            lighting,
+            &sp,
+            mat,
+            albedo,
+            lamps,
+            lattice.known,
+            scratch,
+        ),
     };
     (shaded, true, n)
 }

@@ -1,36 +1,42 @@
-//! Shading of a floor pixel whose lattice square agrees on every light: the diffuse light comes
-//! interpolated from the lattice, and only the specular term is evaluated at the pixel, for the
-//! lights the lattice says reach it.
+//! Shading of a floor or wall pixel whose lattice square agrees on every light: the diffuse
+//! light comes interpolated from the lattice, and only the specular term is evaluated at the
+//! pixel, for the lights the lattice says reach it (lamps whose term is negligible there, see
+//! `glint`, are skipped).
 
-use super::floor_cache::Known;
+use super::lattice::Known;
 use super::lighting::{
-    Direct, Lights, Path, SUN_SPECULAR, Shade, SurfacePoint, finish, lamp_term, specular,
+    Direct, Lights, Path, SUN_SPECULAR, Shade, SurfacePoint, finish, lamp_mirror, specular,
 };
 use super::scene::Scene;
-use super::texture::MaterialR;
 
-/// Shades floor point `sp` from the lattice's answers `known` and its interpolated direct light
-/// `light` (received from the lamps, received from the sun, blocked).
+/// Shades point `sp` of material `mat` from the lattice's answers `known` (by slot in `lamps`)
+/// and its interpolated direct light `light` (received from the lamps, received from the sun,
+/// blocked).
+#[allow(clippy::too_many_arguments)]
 pub fn shade_from_lattice(
     scene: &Scene,
     lighting: &Lights,
     sp: &SurfacePoint,
-    mat: &MaterialR,
+    mat: u32,
     albedo: [f32; 3],
+    lamps: &[u32],
     known: Known,
     light: [f64; 3],
 ) -> Shade {
     let (mut spec_lamps, mut spec_sun) = (0.0f64, 0.0f64);
+    let (mat_idx, mat) = (mat, &scene.materials[mat as usize]);
     if mat.specular > 0.0 {
-        if lighting.lamps_on
-            && let Some(cell) = scene.grid.cell_of(sp.p[0], sp.p[1])
-        {
-            for (slot, &li) in scene.grid.lamps[cell].iter().enumerate() {
+        if lighting.lamps_on {
+            for (slot, &li) in lamps.iter().enumerate() {
                 if known.lamp(slot) != Some(Path::Lit) {
                     continue;
                 }
-                if let Some(t) = lamp_term(&scene.lamps[li as usize], sp.p, sp.n) {
-                    spec_lamps += specular(mat, sp, t.l, t.spec);
+                let Some((l, strength)) = lamp_mirror(&scene.lamps[li as usize], sp.p, sp.n) else {
+                    continue;
+                };
+                let h = [l[0] + sp.view[0], l[1] + sp.view[1], l[2] + sp.view[2]];
+                if !scene.glints.faint(mat_idx, sp.n, h) {
+                    spec_lamps += specular(mat, sp, l, strength);
                 }
             }
         }

@@ -18,7 +18,7 @@
 //! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels) in its weakest channel: a shift towards
 //! white that the §4 filter's dark channel sees.
 
-use super::floor_cache::Known;
+use super::lattice::Known;
 use super::scene::{LampR, Prim, Scene, Scratch, WallSurface};
 use super::shadow_memo::Span;
 use super::texture::MaterialR;
@@ -33,11 +33,11 @@ pub const SUN_INTENSITY: f64 = 1.1;
 /// Brightness of a lamp's mirror image per unit lamp intensity. A reflection shows the lamp's
 /// radiance, which does not fall off with distance, so the specular term has no 1/d² (it only
 /// fades out towards the lamp's range).
-const LAMP_SPECULAR: f64 = 0.3;
+pub const LAMP_SPECULAR: f64 = 0.3;
 /// Brightness of the sun's mirror image.
 pub const SUN_SPECULAR: f64 = 1.5;
 /// Offset of shadow-ray origins along the normal, against self-intersection.
-const RAY_EPS: f64 = 1e-4;
+pub const RAY_EPS: f64 = 1e-4;
 
 /// Where the sun stands: compass azimuth (degrees clockwise from north, +y) and elevation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -329,10 +329,19 @@ pub struct LampTerm {
     pub spec: f64,
 }
 
-/// The light lamp `lamp` would give the point `p` with normal `n`, or `None` when it gives
-/// none (out of range, below the point, or behind the surface).
+/// The way from a point to a lamp that lights it: unit direction, distance and its square.
+#[derive(Debug, Clone, Copy)]
+struct Toward {
+    l: [f64; 3],
+    dist: f64,
+    dist2: f64,
+    nl: f64,
+}
+
+/// The way to `lamp` from `p` with normal `n`, or `None` when the lamp gives the point no
+/// light (out of range, below the point, or behind the surface).
 #[inline]
-pub fn lamp_term(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<LampTerm> {
+fn toward(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<Toward> {
     let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
     // Cheap rejections first: `down` has the sign of d[2], and beyond this squared distance
     // the rounded `dist` is surely past the range.
@@ -351,19 +360,40 @@ pub fn lamp_term(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<LampTerm> {
     let inv = 1.0 / dist;
     let l = d.map(|v| v * inv);
     let nl = dot(n, l);
-    let down = l[2];
-    if nl <= 0.0 || down <= 0.0 {
+    if nl <= 0.0 || l[2] <= 0.0 {
         return None;
     }
+    Some(Toward { l, dist, dist2, nl })
+}
+
+/// The light lamp `lamp` would give the point `p` with normal `n`, or `None` when it gives
+/// none (out of range, below the point, or behind the surface).
+#[inline]
+pub fn lamp_term(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<LampTerm> {
+    let Toward { l, dist, dist2, nl } = toward(lamp, p, n)?;
     let x = dist / lamp.range;
     let fade = (1.0 - x * x * x * x).powi(2);
-    let strength = lamp.intensity * down * fade / (1.0 + dist2);
-    let x2 = x * x;
+    let strength = lamp.intensity * l[2] * fade / (1.0 + dist2);
     Some(LampTerm {
         l,
         e: strength * nl,
-        spec: LAMP_SPECULAR * lamp.intensity * (1.0 - x2 * x2 * x2 * x2),
+        spec: mirror_strength(lamp, x),
     })
+}
+
+/// The direction towards `lamp` and the strength of its mirror image, where [`lamp_term`]
+/// gives light (without working out the irradiance).
+#[inline]
+pub fn lamp_mirror(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<([f64; 3], f64)> {
+    let t = toward(lamp, p, n)?;
+    Some((t.l, mirror_strength(lamp, t.dist / lamp.range)))
+}
+
+/// A lamp's mirror-image strength at `x` = distance / range.
+#[inline]
+fn mirror_strength(lamp: &LampR, x: f64) -> f64 {
+    let x2 = x * x;
+    LAMP_SPECULAR * lamp.intensity * (1.0 - x2 * x2 * x2 * x2)
 }
 
 /// The sun's irradiance on a surface with normal `n`, if it faces the sun.
@@ -382,14 +412,17 @@ pub fn specular(mat: &MaterialR, sp: &SurfacePoint, l: [f64; 3], strength: f64) 
     f64::from(mat.specular) * mat.lobe(nh) * strength
 }
 
-/// Shades a surface point with the material `mat` whose albedo there is `albedo`. Lights
-/// whose path `known` answers are not traced.
+/// Shades a surface point with the material `mat` whose albedo there is `albedo`, lit by the
+/// lamps `lamps` (every lamp that can reach it). Lights whose path `known` answers (by slot in
+/// `lamps`) are not traced.
+#[allow(clippy::too_many_arguments)]
 pub fn shade(
     scene: &Scene,
     lighting: &Lights,
     sp: &SurfacePoint,
     mat: &MaterialR,
     albedo: [f32; 3],
+    lamps: &[u32],
     known: Known,
     scratch: &mut Scratch,
 ) -> Shade {
@@ -402,10 +435,8 @@ pub fn shade(
     let mut direct = Direct::default();
     let (mut spec_lamps, mut spec_sun) = (0.0f64, 0.0f64);
     let glossy = mat.specular > 0.0;
-    if lighting.lamps_on
-        && let Some(cell) = scene.grid.cell_of(p[0], p[1])
-    {
-        for (slot, &li) in scene.grid.lamps[cell].iter().enumerate() {
+    if lighting.lamps_on {
+        for (slot, &li) in lamps.iter().enumerate() {
             let Some(t) = lamp_term(&scene.lamps[li as usize], p, n) else {
                 continue;
             };

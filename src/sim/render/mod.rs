@@ -4,13 +4,16 @@
 pub mod camera;
 pub mod floor_cache;
 pub mod floor_light;
+pub mod glint;
 pub mod lamp_index;
+pub mod lattice;
 pub mod lidar;
 pub mod lighting;
 mod num;
 pub mod scene;
 pub mod shadow_memo;
 pub mod texture;
+pub mod wall_cache;
 
 pub use camera::{View, render};
 pub use lighting::{HIGHLIGHT_THRESHOLD, Lighting, SHADOW_FRACTION, SunPosition};

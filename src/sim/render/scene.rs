@@ -2,10 +2,12 @@
 //! range, indexed by a uniform grid, and 2-D ray traversal over it (Amanatides & Woo 1987).
 
 use super::floor_cache::FloorCache;
+use super::glint::Glints;
 use super::lamp_index::LampIndex;
 use super::num::cell_index;
 use super::shadow_memo::LampMemo;
 use super::texture::MaterialR;
+use super::wall_cache::WallCache;
 use crate::sim::SimError;
 use crate::sim::world::{LightColors, Object, ObjectKind, OpeningKind, Side, World};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -209,10 +211,14 @@ pub struct Scene {
     /// The tints of the ambient, the sun and the lamps, each of mean 1.
     pub tints: Tints,
     pub materials: Vec<MaterialR>,
+    /// Where lamps' specular terms are negligible, per material.
+    pub glints: Glints,
     pub walls: Vec<WallR>,
     pub parts: Vec<PartR>,
     pub zones: Vec<ZoneR>,
     pub lamps: Vec<LampR>,
+    /// Height of the highest lamp (−∞ without lamps): nothing above it is lamplit from below.
+    pub lamp_top: f64,
     pub grid: Grid,
     /// Candidate occluders of each lamp's shadow rays.
     pub lamp_index: LampIndex,
@@ -222,7 +228,7 @@ pub struct Scene {
 
 /// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray,
 /// the crossings of the current ray, the frame's reusable lamp shadow-ray crossings, and the
-/// run's floor light visibility (kept while scene and lights stay the same).
+/// run's floor and wall light visibility (kept while scene and lights stay the same).
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     stamp: u32,
@@ -230,6 +236,7 @@ pub struct Scratch {
     pub hits: Vec<Hit2>,
     pub lamp_memo: LampMemo,
     pub floor_cache: FloorCache,
+    pub wall_cache: WallCache,
 }
 
 impl Scratch {
@@ -267,7 +274,7 @@ impl Scene {
                 .map(|i| i as u32)
                 .ok_or_else(|| SimError::World(format!("unknown material {name:?}")))
         };
-        let materials = world.materials.values().map(MaterialR::from).collect();
+        let materials: Vec<MaterialR> = world.materials.values().map(MaterialR::from).collect();
         let mut walls = Vec::new();
         for w in &world.walls {
             let len = w.length_m();
@@ -350,15 +357,21 @@ impl Scene {
         let boxes = prim_boxes(&walls, &parts);
         let grid = build_grid(&boxes, &lamps);
         let lamp_index = LampIndex::build(&lamps, &boxes);
+        let glints = Glints::new(&materials, &lamps);
         Ok(Self {
             id: NEXT_SCENE_ID.fetch_add(1, Ordering::Relaxed),
             ceiling: world.ceiling_height_m,
             ambient: world.ambient,
             tints: Tints::from(&world.light_colors),
             materials,
+            glints,
             walls,
             parts,
             zones,
+            lamp_top: lamps
+                .iter()
+                .map(|l| l.pos[2])
+                .fold(f64::NEG_INFINITY, f64::max),
             lamps,
             grid,
             lamp_index,
