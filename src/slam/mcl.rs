@@ -354,6 +354,15 @@ pub fn step_mahalanobis2(from: &Pose2, to: &Pose2, cov: &Matrix3<f64>) -> f64 {
     }
 }
 
+/// Half-widths (x/y, θ) of the box that holds every step within squared Mahalanobis distance
+/// `chi2` of the covariance `cov` (with the same floor as `step_mahalanobis2`): searching beyond
+/// it finds only steps the gate would refuse.
+pub fn gate_half_widths(cov: &Matrix3<f64>, chi2: f64) -> (f64, f64) {
+    let k = chi2.max(0.0).sqrt();
+    let sd = |i: usize| (cov[(i, i)].max(0.0) + MIN_PRIOR_SIGMA[i].powi(2)).sqrt();
+    (k * sd(0).max(sd(1)), k * sd(2))
+}
+
 fn weighted_mean(items: impl Iterator<Item = (Pose2, f64)>) -> Pose2 {
     let (mut sw, mut x, mut y, mut s, mut c) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (p, w) in items {
@@ -423,6 +432,17 @@ mod tests {
         // A pure 1° turn with no spread in θ: one floor σ.
         let d2 = step_mahalanobis2(&from, &Pose2::new(0.0, 0.0, 1f64.to_radians()), &cov);
         assert!((d2 - 1.0).abs() < 1e-9, "{d2}");
+    }
+
+    #[test]
+    fn gate_half_widths_bound_the_gate() {
+        let cov = Matrix3::from_diagonal(&Vector3::new(0.04f64.powi(2), 0.0, 0.0));
+        let (xy, th) = gate_half_widths(&cov, 9.0);
+        // 3·√(0.04² + 0.03²) = 0.15 m; 3·1° in θ.
+        assert!((xy - 0.15).abs() < 1e-12, "{xy}");
+        assert!((th - 3f64.to_radians()).abs() < 1e-12, "{th}");
+        let from = Pose2::identity();
+        assert!(step_mahalanobis2(&from, &Pose2::new(xy * 1.01, 0.0, 0.0), &cov) > 9.0);
     }
 
     #[test]

@@ -10,7 +10,9 @@ use super::likelihood_field::{BeamModel, LikelihoodField};
 use super::local_map::LocalMap;
 use super::loop_closure::LoopCloser;
 use super::map_render::{render_keyframes, to_occupancy_map};
-use super::mcl::{BeamSet, Particle, ParticleFilter, mean_log_score, step_mahalanobis2};
+use super::mcl::{
+    BeamSet, Particle, ParticleFilter, gate_half_widths, mean_log_score, step_mahalanobis2,
+};
 use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{Candidate, PlaceIndex, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
@@ -828,7 +830,11 @@ impl Session {
             self.local_map
                 .update(&self.keyframes, r.submap_keyframes, &self.matcher);
             let query = scan_points(&m.scan, &m.mount);
-            let window = SearchWindow::new(r.window_xy_m, r.window_theta_rad);
+            let (gate_xy, gate_theta) = gate_half_widths(&prior_cov, r.max_step_chi2);
+            let window = SearchWindow::new(
+                r.window_xy_m.min(gate_xy),
+                r.window_theta_rad.min(gate_theta),
+            );
             let registered = self.local_map.register(&query, &estimate, &window);
             match_score = registered.as_ref().map(|m| m.score);
             // A match odometry cannot explain is a wrong one (a narrow view turning into new
