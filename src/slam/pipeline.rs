@@ -783,7 +783,7 @@ impl Session {
             .mcl
             .field_radius_m
             .min(max_range + self.config.mcl.d_max_m + 1.0);
-        let prior = filter.estimate();
+        let prior = predicted;
         let need_field = self.field.is_none()
             || self.frames_since_field >= self.config.mcl.field_every_frames
             || self.flips_since_field > FIELD_MAX_FLIPS
@@ -870,6 +870,7 @@ impl Session {
                 self.field = Some(field);
                 self.field_centre = self.pose;
                 self.frames_since_field = 0;
+                self.flips_since_field = 0;
             }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
             if let Some(m) = &meas
