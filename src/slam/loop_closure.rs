@@ -4,15 +4,45 @@
 
 use super::config::KeyframeConfig;
 use super::keyframes::Keyframe;
-use super::place_recognition::{Candidate, PlaceIndex, verify};
+use super::local_map::keyframe_points;
+use super::place_recognition::{Candidate, PlaceIndex};
 use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
-use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
+use super::scan_matcher::{
+    MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, scan_points,
+};
 use crate::geometry::Pose2;
 use nalgebra::Matrix3;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// Keyframes nearest by ring key whose full descriptors are compared in a loop search.
 const DESCRIPTOR_SHORTLIST: usize = 100;
+
+/// Keyframes either side of a candidate whose points form its verification reference.
+const VERIFY_NEIGHBOURS: usize = 2;
+
+/// Verification references kept between searches.
+const REFERENCE_CACHE: usize = 16;
+
+/// A verification reference and the keyframe poses it was built from.
+#[derive(Debug, Clone)]
+struct CachedReference {
+    lo: usize,
+    /// Pose and stamp of each keyframe the reference was built from.
+    poses: Vec<(Pose2, f64)>,
+    reference: Arc<ScanReference>,
+}
+
+impl CachedReference {
+    /// Whether `keyframes` (from `lo` on) are the ones, at the poses, it was built from.
+    fn fits(&self, keyframes: &[Keyframe]) -> bool {
+        keyframes.len() == self.poses.len()
+            && keyframes
+                .iter()
+                .zip(&self.poses)
+                .all(|(k, p)| k.pose == p.0 && k.stamp == p.1)
+    }
+}
 
 /// A verified loop: keyframe `to` (the new one) seen from keyframe `from`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,6 +62,8 @@ pub struct LoopCloser {
     path_m: Vec<f64>,
     /// The graph's edges as neighbour lists, for hop distances.
     adjacency: Vec<Vec<usize>>,
+    /// Recent verification references, reused while their keyframes have not moved.
+    references: Vec<CachedReference>,
 }
 
 /// Information of a front-end link over `d`: σ grows with the distance and the turn.
@@ -146,17 +178,67 @@ impl LoopCloser {
         Ok(())
     }
 
+    /// The reference of the keyframes within [`VERIFY_NEIGHBOURS`] of `centre`, from the cache
+    /// while those keyframes keep the poses it was built from.
+    fn reference(
+        &mut self,
+        keyframes: &[Keyframe],
+        centre: usize,
+        cfg: &ScanMatcherConfig,
+    ) -> Option<Arc<ScanReference>> {
+        let lo = centre.saturating_sub(VERIFY_NEIGHBOURS);
+        let hi = (centre + VERIFY_NEIGHBOURS + 1).min(keyframes.len());
+        let ks = keyframes.get(lo..hi)?;
+        if let Some(c) = self.references.iter().find(|c| c.lo == lo && c.fits(ks)) {
+            return Some(Arc::clone(&c.reference));
+        }
+        let points = keyframe_points(keyframes, lo..hi, cfg.voxel_m);
+        let reference = Arc::new(ScanReference::new(&points, cfg).ok()?);
+        if self.references.len() >= REFERENCE_CACHE {
+            self.references.remove(0);
+        }
+        self.references.push(CachedReference {
+            lo,
+            poses: ks.iter().map(|k| (k.pose, k.stamp)).collect(),
+            reference: Arc::clone(&reference),
+        });
+        Some(reference)
+    }
+
+    /// Matches `query` against the neighbourhood of keyframe `centre`, as
+    /// [`super::place_recognition::verify`] does, with a cached reference.
+    fn verify(
+        &mut self,
+        keyframes: &[Keyframe],
+        centre: usize,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+        window: &SearchWindow,
+        cfg: &ScanMatcherConfig,
+    ) -> Option<MatchResult> {
+        self.reference(keyframes, centre, cfg)?
+            .match_points(query, guess, window)
+            .ok()
+    }
+
     /// Looks for a loop for the newest keyframe: older keyframes (at least `min_gap` back, and
     /// more than `min_hops` graph edges away) within a radius that grows with the path since
     /// them, and the nearest by descriptor; each is verified by matching against its
-    /// neighbourhood. The best verified one wins.
+    /// neighbourhood. The best verified one wins; candidates found by descriptor are only
+    /// verified when no nearby one verifies.
     pub fn search(
-        &self,
+        &mut self,
         keyframes: &[Keyframe],
         index: &PlaceIndex,
         cfg: &KeyframeConfig,
         matcher: &ScanMatcherConfig,
     ) -> Option<Closure> {
+        // Stale references (keyframes moved since) can never be hit again.
+        self.references.retain(|c| {
+            keyframes
+                .get(c.lo..c.lo + c.poses.len())
+                .is_some_and(|ks| c.fits(ks))
+        });
         let k = keyframes.len().checked_sub(1)?;
         let newest = &keyframes[k];
         let limit = k.checked_sub(cfg.loop_min_gap)?;
@@ -191,6 +273,7 @@ impl LoopCloser {
                 ));
             }
         }
+        let n_near = tries.len();
         // The index runs parallel to the keyframes, so it already holds the newest one's.
         let query_desc = index.descriptor(k);
         let by_descriptor = query_desc.map_or_else(Vec::new, |d| {
@@ -213,20 +296,37 @@ impl LoopCloser {
             }
         }
         let query = scan_points(&newest.scan, &newest.sensor_mount);
-        tries
-            .into_iter()
-            .filter_map(|(c, window, min_score)| {
-                let m = verify(keyframes, c.keyframe, 2, &query, &c.guess, &window, matcher)?;
-                // The correction must be one the drift since keyframe j can explain.
-                let plausible = m.pose.distance(&newest.pose) < radius(c.keyframe);
-                (m.score >= min_score && plausible).then_some(Closure {
+        let mut best: Option<Closure> = None;
+        for (i, (c, window, min_score)) in tries.into_iter().enumerate() {
+            if i >= n_near && best.is_some() {
+                break;
+            }
+            let Some(m) = self.verify(keyframes, c.keyframe, &query, &c.guess, &window, matcher)
+            else {
+                continue;
+            };
+            // The correction must be one the drift since keyframe j can explain.
+            let plausible = m.pose.distance(&newest.pose) < self.drift_allowance_m(c.keyframe);
+            if m.score >= min_score && plausible {
+                let closure = Closure {
                     from: c.keyframe,
                     to: k,
                     pose: m.pose,
                     score: m.score,
-                })
-            })
-            .max_by(|a, b| a.score.total_cmp(&b.score).then(b.from.cmp(&a.from)))
+                };
+                let better = best.is_none_or(|b| {
+                    closure
+                        .score
+                        .total_cmp(&b.score)
+                        .then(b.from.cmp(&closure.from))
+                        .is_gt()
+                });
+                if better {
+                    best = Some(closure);
+                }
+            }
+        }
+        best
     }
 
     /// Adds a verified closure as a loop edge.
