@@ -273,41 +273,56 @@ impl LoopCloser {
                 ));
             }
         }
-        let n_near = tries.len();
-        // The index runs parallel to the keyframes, so it already holds the newest one's.
-        let query_desc = index.descriptor(k);
-        let by_descriptor = query_desc.map_or_else(Vec::new, |d| {
+        let query = scan_points(&newest.scan, &newest.sensor_mount);
+        let allowed: Vec<bool> = (0..limit).map(old_enough).collect();
+        if let Some(c) = self.best_verified(keyframes, k, &query, &tries, matcher) {
+            return Some(c);
+        }
+        // Only now rank by descriptor: the index runs parallel to the keyframes, so it already
+        // holds the newest one's.
+        let by_descriptor = index.descriptor(k).map_or_else(Vec::new, |d| {
             index.rank_shortlisted(
                 keyframes,
                 d,
-                |j| j < limit && old_enough(j),
+                |j| allowed.get(j).copied().unwrap_or(false),
                 1,
                 DESCRIPTOR_SHORTLIST,
             )
         });
+        let mut by_appearance = Vec::new();
         for c in by_descriptor {
             if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4) {
                 // A place found by appearance alone must explain more of the scan.
-                tries.push((
+                by_appearance.push((
                     c,
                     SearchWindow::new(1.5, 25f64.to_radians()),
                     (cfg.verify_min_score + 0.1).min(0.95),
                 ));
             }
         }
-        let query = scan_points(&newest.scan, &newest.sensor_mount);
+        self.best_verified(keyframes, k, &query, &by_appearance, matcher)
+    }
+
+    /// The best-scoring of `tries` (candidate, window, least score) that verifies as a loop
+    /// for keyframe `k`, whose base-frame points are `query`.
+    fn best_verified(
+        &mut self,
+        keyframes: &[Keyframe],
+        k: usize,
+        query: &[[f64; 2]],
+        tries: &[(Candidate, SearchWindow, f64)],
+        matcher: &ScanMatcherConfig,
+    ) -> Option<Closure> {
+        let newest = keyframes.get(k)?;
         let mut best: Option<Closure> = None;
-        for (i, (c, window, min_score)) in tries.into_iter().enumerate() {
-            if i >= n_near && best.is_some() {
-                break;
-            }
-            let Some(m) = self.verify(keyframes, c.keyframe, &query, &c.guess, &window, matcher)
+        for (c, window, min_score) in tries {
+            let Some(m) = self.verify(keyframes, c.keyframe, query, &c.guess, window, matcher)
             else {
                 continue;
             };
             // The correction must be one the drift since keyframe j can explain.
             let plausible = m.pose.distance(&newest.pose) < self.drift_allowance_m(c.keyframe);
-            if m.score >= min_score && plausible {
+            if m.score >= *min_score && plausible {
                 let closure = Closure {
                     from: c.keyframe,
                     to: k,
