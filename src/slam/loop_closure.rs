@@ -4,8 +4,7 @@
 
 use super::config::KeyframeConfig;
 use super::keyframes::Keyframe;
-use super::local_map::keyframe_points;
-use super::place_recognition::{Candidate, PlaceIndex};
+use super::place_recognition::{Candidate, PlaceIndex, neighbourhood, neighbourhood_reference};
 use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
 use super::scan_matcher::{
     MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, scan_points,
@@ -186,14 +185,13 @@ impl LoopCloser {
         centre: usize,
         cfg: &ScanMatcherConfig,
     ) -> Option<Arc<ScanReference>> {
-        let lo = centre.saturating_sub(VERIFY_NEIGHBOURS);
-        let hi = (centre + VERIFY_NEIGHBOURS + 1).min(keyframes.len());
-        let ks = keyframes.get(lo..hi)?;
+        let range = neighbourhood(centre, VERIFY_NEIGHBOURS, keyframes.len());
+        let lo = range.start;
+        let ks = keyframes.get(range.clone())?;
         if let Some(c) = self.references.iter().find(|c| c.lo == lo && c.fits(ks)) {
             return Some(Arc::clone(&c.reference));
         }
-        let points = keyframe_points(keyframes, lo..hi, cfg.voxel_m);
-        let reference = Arc::new(ScanReference::new(&points, cfg).ok()?);
+        let reference = Arc::new(neighbourhood_reference(keyframes, range, cfg)?);
         if self.references.len() >= REFERENCE_CACHE {
             self.references.remove(0);
         }

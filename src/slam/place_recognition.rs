@@ -7,6 +7,7 @@ use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{MatchResult, ScanMatcherConfig, ScanReference, SearchWindow};
 use crate::geometry::Pose2;
 use crate::vision::signature::{Signature, dis, sim_abs};
+use std::ops::Range;
 
 /// A keyframe found by a descriptor or signature, with where to start verifying it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,13 +175,25 @@ pub fn verify(
     window: &SearchWindow,
     cfg: &ScanMatcherConfig,
 ) -> Option<MatchResult> {
-    let lo = centre.saturating_sub(neighbours);
-    let hi = (centre + neighbours + 1).min(keyframes.len());
-    let points = keyframe_points(keyframes, lo..hi, cfg.voxel_m);
-    ScanReference::new(&points, cfg)
-        .ok()?
+    let range = neighbourhood(centre, neighbours, keyframes.len());
+    neighbourhood_reference(keyframes, range, cfg)?
         .match_points(query, guess, window)
         .ok()
+}
+
+/// The indices of the keyframes within `neighbours` of `centre`, clipped to `len`.
+pub(crate) fn neighbourhood(centre: usize, neighbours: usize, len: usize) -> Range<usize> {
+    centre.saturating_sub(neighbours)..(centre + neighbours + 1).min(len)
+}
+
+/// The scan-match reference of the keyframes in `range`, their points in the map frame.
+pub(crate) fn neighbourhood_reference(
+    keyframes: &[Keyframe],
+    range: Range<usize>,
+    cfg: &ScanMatcherConfig,
+) -> Option<ScanReference> {
+    let points = keyframe_points(keyframes, range, cfg.voxel_m);
+    ScanReference::new(&points, cfg).ok()
 }
 
 #[cfg(test)]
