@@ -243,6 +243,77 @@ impl LikelihoodField {
     }
 }
 
+/// The likelihood field the filter weights against, with what says when to rebuild it: its age
+/// in frames, its centre, and the occupied cells that flipped since it was built.
+#[derive(Debug, Clone, Default)]
+pub struct FieldCache {
+    field: Option<LikelihoodField>,
+    centre_x_m: f64,
+    centre_y_m: f64,
+    frames_since: usize,
+    flips_since: usize,
+}
+
+impl FieldCache {
+    /// The current field, if one was built since the last `invalidate`.
+    pub fn field(&self) -> Option<&LikelihoodField> {
+        self.field.as_ref()
+    }
+
+    /// Frames since the field was built.
+    pub fn age_frames(&self) -> usize {
+        self.frames_since
+    }
+
+    /// True when the field is missing, `every_frames` old, has seen over `max_flips` occupied
+    /// cells flip, or lies over a quarter of `radius_m` from (x, y).
+    pub fn is_stale(
+        &self,
+        x: f64,
+        y: f64,
+        radius_m: f64,
+        every_frames: usize,
+        max_flips: usize,
+    ) -> bool {
+        self.field.is_none()
+            || self.frames_since >= every_frames
+            || self.flips_since > max_flips
+            || (x - self.centre_x_m).hypot(y - self.centre_y_m) > radius_m / 4.0
+    }
+
+    /// Builds a fresh field around (x, y) and restarts the counters.
+    pub fn rebuild(
+        &mut self,
+        grid: &DynamicGrid,
+        x: f64,
+        y: f64,
+        radius_m: f64,
+        model: BeamModel,
+    ) -> &LikelihoodField {
+        self.centre_x_m = x;
+        self.centre_y_m = y;
+        self.frames_since = 0;
+        self.flips_since = 0;
+        self.field
+            .insert(LikelihoodField::build(grid, x, y, radius_m, model))
+    }
+
+    /// One more frame on the same field.
+    pub fn age(&mut self) {
+        self.frames_since += 1;
+    }
+
+    /// Counts occupied cells that flipped in the grid since the field was built.
+    pub fn add_flips(&mut self, flips: usize) {
+        self.flips_since += flips;
+    }
+
+    /// Drops the field (after the robot's frame of reference moved).
+    pub fn invalidate(&mut self) {
+        self.field = None;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -347,5 +418,36 @@ mod tests {
         };
         assert!((m.score(0.03) - 0.960).abs() < 1e-3);
         assert!((m.score(0.4) - 0.100).abs() < 1e-3);
+    }
+
+    #[test]
+    fn the_field_cache_goes_stale_by_age_flips_and_distance() {
+        let grid = DynamicGrid::new(crate::slam::config::GridConfig::default(), false);
+        let model = BeamModel {
+            z_hit: 0.9,
+            z_rand: 0.1,
+            sigma_hit_m: 0.1,
+            d_max_m: 1.0,
+        };
+        let mut cache = FieldCache::default();
+        assert!(cache.is_stale(0.0, 0.0, 8.0, 5, 100) && cache.field().is_none());
+        cache.rebuild(&grid, 1.0, 2.0, 8.0, model);
+        assert!(!cache.is_stale(1.0, 2.0, 8.0, 5, 100));
+        assert!(!cache.is_stale(2.9, 2.0, 8.0, 5, 100));
+        assert!(cache.is_stale(3.1, 2.0, 8.0, 5, 100), "moved over radius/4");
+        for _ in 0..4 {
+            cache.age();
+        }
+        assert!(!cache.is_stale(1.0, 2.0, 8.0, 5, 100) && cache.age_frames() == 4);
+        cache.age();
+        assert!(cache.is_stale(1.0, 2.0, 8.0, 5, 100), "five frames old");
+        cache.rebuild(&grid, 1.0, 2.0, 8.0, model);
+        cache.add_flips(100);
+        assert!(!cache.is_stale(1.0, 2.0, 8.0, 5, 100));
+        cache.add_flips(1);
+        assert!(cache.is_stale(1.0, 2.0, 8.0, 5, 100), "over 100 flips");
+        cache.rebuild(&grid, 1.0, 2.0, 8.0, model);
+        cache.invalidate();
+        assert!(cache.is_stale(1.0, 2.0, 8.0, 5, 100) && cache.field().is_none());
     }
 }

@@ -6,7 +6,7 @@ use super::config::{ConfigError, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
 use super::keyframes::{AnchoredTrajectory, Keyframe};
 use super::kidnap::{KidnapCause, KidnapDetector};
-use super::likelihood_field::{BeamModel, LikelihoodField};
+use super::likelihood_field::{BeamModel, FieldCache};
 use super::local_map::LocalMap;
 use super::loop_closure::LoopCloser;
 use super::map_render::{render_keyframes, to_occupancy_map};
@@ -194,11 +194,7 @@ pub struct Session {
     config: SessionConfig,
     rng: ChaCha8Rng,
     grid: DynamicGrid,
-    field: Option<LikelihoodField>,
-    field_centre: Pose2,
-    frames_since_field: usize,
-    /// Cells that became or stopped being occupied since the field was built.
-    flips_since_field: usize,
+    field: FieldCache,
     filter: Option<ParticleFilter>,
     pose: Pose2,
     status: TrackingStatus,
@@ -285,10 +281,7 @@ impl Session {
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             grid,
-            field: None,
-            field_centre: Pose2::identity(),
-            frames_since_field: 0,
-            flips_since_field: 0,
+            field: FieldCache::default(),
             filter: None,
             pose: Pose2::identity(),
             status: TrackingStatus::Initialising,
@@ -596,7 +589,7 @@ impl Session {
         self.pose = r.pose;
         self.link_from = Some(r.keyframe);
         self.local_map.focus(r.keyframe, self.keyframes.len());
-        self.field = None;
+        self.field.invalidate();
         self.kidnapped = false;
         self.kidnap.reset();
         self.probation_left_m = self.config.kidnap.probation_m;
@@ -784,19 +777,18 @@ impl Session {
             .field_radius_m
             .min(max_range + self.config.mcl.d_max_m + 1.0);
         let prior = predicted;
-        let need_field = self.field.is_none()
-            || self.frames_since_field >= self.config.mcl.field_every_frames
-            || self.flips_since_field > FIELD_MAX_FLIPS
-            || prior.distance(&self.field_centre) > radius / 4.0;
-        if need_field && !beams.is_empty() {
-            self.field = Some(LikelihoodField::build(
-                &self.grid, prior.x, prior.y, radius, model,
-            ));
-            self.field_centre = prior;
-            self.frames_since_field = 0;
-            self.flips_since_field = 0;
+        let stale = self.field.is_stale(
+            prior.x,
+            prior.y,
+            radius,
+            self.config.mcl.field_every_frames,
+            FIELD_MAX_FLIPS,
+        );
+        if stale && !beams.is_empty() {
+            self.field
+                .rebuild(&self.grid, prior.x, prior.y, radius, model);
         } else {
-            self.frames_since_field += 1;
+            self.field.age();
         }
         timer.lap("field");
 
@@ -804,7 +796,7 @@ impl Session {
         let mut n_eff = filter.len() as f64;
         let particles = filter.len() as f64;
         if !beams.is_empty()
-            && let Some(field) = &self.field
+            && let Some(field) = self.field.field()
             && field.occupied_cells() >= 50
         {
             let tau = if meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some()) {
@@ -845,7 +837,7 @@ impl Session {
             {
                 filter.shift(&estimate, &m.pose);
                 estimate = m.pose;
-                if let (Some(b), Some(field)) = (best_score, &self.field) {
+                if let (Some(b), Some(field)) = (best_score, self.field.field()) {
                     let at_match = mean_log_score(field, &beams, &m.pose).exp();
                     best_score = Some(b.max(at_match));
                 }
@@ -860,17 +852,14 @@ impl Session {
         if self.config.stages.kidnap_recovery && !self.kidnapped {
             let known = self.grid.known_fraction(beams.endpoints_at(&self.pose));
             let mut judged = best_score.filter(|_| known >= self.config.kidnap.min_known_fraction);
-            if judged.is_some_and(|s| s < self.config.kidnap.gamma) && self.frames_since_field > 0 {
+            if judged.is_some_and(|s| s < self.config.kidnap.gamma) && self.field.age_frames() > 0 {
                 // The field may predate the walls the last frames mapped: judge on a fresh one.
-                let field =
-                    LikelihoodField::build(&self.grid, self.pose.x, self.pose.y, radius, model);
-                let fresh = mean_log_score(&field, &beams, &self.pose).exp();
+                let field = self
+                    .field
+                    .rebuild(&self.grid, self.pose.x, self.pose.y, radius, model);
+                let fresh = mean_log_score(field, &beams, &self.pose).exp();
                 judged = judged.map(|s| s.max(fresh));
                 best_score = best_score.map(|s| s.max(fresh));
-                self.field = Some(field);
-                self.field_centre = self.pose;
-                self.frames_since_field = 0;
-                self.flips_since_field = 0;
             }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
             if let Some(m) = &meas
@@ -948,7 +937,7 @@ impl Session {
                 m.clear_ranges_m.as_deref(),
                 stamp,
             );
-            self.flips_since_field += self.grid.occupied_flips_last_update();
+            self.field.add_flips(self.grid.occupied_flips_last_update());
         }
         let settled = self.grid.take_settled();
         self.changes.observe(&self.grid, &settled);
@@ -1049,7 +1038,7 @@ impl Session {
     pub fn rerender_map(&mut self) {
         render_keyframes(&mut self.grid, &self.keyframes);
         self.take_reference_snapshot();
-        self.field = None;
+        self.field.invalidate();
     }
 }
 
