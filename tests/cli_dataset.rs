@@ -120,3 +120,20 @@ fn a_tum_folder_has_a_reference_but_no_odometry() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no odometry"));
     assert!(!odom.exists());
 }
+
+#[test]
+fn a_reader_that_goes_away_ends_the_output_quietly() {
+    // `dikslam dataset info --json LOG | head -0`: the pipe closes before the first write.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dikslam"))
+        .args(["dataset", "info", "--json"])
+        .arg(data("carmen/intel-corrected.log.gz"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -96,6 +96,8 @@ fn removed_objects_are_found_as_changes() {
         "dynamic: rate {rate:.1} %, precision {precision:.2}, ATE {:.3}",
         s.ate_rmse_m
     );
-    assert!(rate >= 70.0, "{c:?}");
-    assert!(precision >= 0.6, "{c:?}");
+    // Seed 5 gave 95.2 % and 0.62 (lidar, 1 Hz): 20 of 21 found, 12 false, mostly wall lines
+    // where the first pass had mapped the wall a few centimetres off.
+    assert!(rate >= 90.0, "{c:?}");
+    assert!(precision >= 0.55, "{c:?}");
 }

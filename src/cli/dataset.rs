@@ -59,9 +59,9 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
         DatasetCommand::Info { input, json } => {
             let info = input.open()?.info()?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&info)?);
+                outln!("{}", serde_json::to_string_pretty(&info)?)?;
             } else {
-                print!("{}", render(&input.path, &info));
+                out!("{}", render(&input.path, &info))?;
             }
         }
         DatasetCommand::Reference { input, output } => {
@@ -83,7 +83,7 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
 fn write(traj: &dikslam::eval::Trajectory, output: &Path, what: &str) -> anyhow::Result<()> {
     traj.write_tum(output)
         .with_context(|| format!("writing {}", output.display()))?;
-    println!("wrote {} {what} poses to {}", traj.len(), output.display());
+    outln!("wrote {} {what} poses to {}", traj.len(), output.display())?;
     Ok(())
 }
 

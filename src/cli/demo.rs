@@ -39,6 +39,6 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     };
     let runtime = tokio::runtime::Runtime::new()?;
     let report = runtime.block_on(run_demo(&opts, &|line| eprintln!("{line}")))?;
-    println!("{}", report.summary());
+    outln!("{}", report.summary())?;
     Ok(())
 }

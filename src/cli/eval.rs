@@ -131,12 +131,12 @@ fn alignment_note(a: Alignment) -> &'static str {
     }
 }
 
-fn print(stats: &ErrorStats, title: &str, json: bool) {
+fn print(stats: &ErrorStats, title: &str, json: bool) -> std::io::Result<()> {
     if json {
-        println!("{}", stats.to_json());
-        return;
+        outln!("{}", stats.to_json())?;
+        return Ok(());
     }
-    println!("{title}\n");
+    outln!("{title}\n")?;
     for (name, v) in [
         ("max", stats.max),
         ("mean", stats.mean),
@@ -146,9 +146,10 @@ fn print(stats: &ErrorStats, title: &str, json: bool) {
         ("sse", stats.sse),
         ("std", stats.std),
     ] {
-        println!("{name:>10}\t{v:.6}");
+        outln!("{name:>10}\t{v:.6}")?;
     }
-    println!("{:>10}\t{}", "pairs", stats.pairs);
+    outln!("{:>10}\t{}", "pairs", stats.pairs)?;
+    Ok(())
 }
 
 fn run_ate(a: AteArgs) -> anyhow::Result<()> {
@@ -176,7 +177,7 @@ fn run_ate(a: AteArgs) -> anyhow::Result<()> {
         let svg = ate_svg(&result, &title.replace('\n', " "), c.relation.unit());
         std::fs::write(path, svg).with_context(|| format!("cannot write {}", path.display()))?;
     }
-    print(&result.stats, &title, c.json);
+    print(&result.stats, &title, c.json)?;
     Ok(())
 }
 
@@ -214,6 +215,6 @@ fn run_rpe(a: RpeArgs) -> anyhow::Result<()> {
         a.delta_unit.name(),
         alignment_note(c.align)
     );
-    print(&result.stats, &title, c.json);
+    print(&result.stats, &title, c.json)?;
     Ok(())
 }

@@ -68,10 +68,10 @@ pub fn run(args: FilterArgs) -> anyhow::Result<()> {
         "elapsed_ms": elapsed_ms,
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
         let changed = |r: Option<usize>| r.map_or("off".to_string(), |c| c.to_string());
-        println!(
+        outln!(
             "{}×{}: shadow mask {} px, {} px changed; highlight mask {} px, {} px changed; {:.1} ms",
             img.width(),
             img.height(),
@@ -80,7 +80,7 @@ pub fn run(args: FilterArgs) -> anyhow::Result<()> {
             out.highlight_mask.count(),
             changed(out.highlight.as_ref().map(|h| h.pixels_changed)),
             elapsed_ms
-        );
+        )?;
     }
     Ok(())
 }

@@ -78,13 +78,13 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         std::fs::write(png, plan_png(&map, planner.costmap(), &plan)?)
             .with_context(|| format!("writing {}", png.display()))?;
     }
-    println!(
+    outln!(
         "path: {} poses, length {:.3} m, cost {:.3}, {} cells expanded, {:.1} ms (cost map + search)",
         plan.poses.len(),
         plan.length_m,
         plan.cost,
         plan.cells_expanded,
         planning_time_s * 1e3
-    );
+    )?;
     Ok(())
 }

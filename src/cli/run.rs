@@ -324,17 +324,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&report)?,
     )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        println!(
+        outln!(
             "{frames} frames in {wall_s:.2} s; outputs in {}",
             args.output.display()
-        );
+        )?;
         if let Some(a) = report.get("ate_rmse_m") {
-            println!(
+            outln!(
                 "ATE RMSE {a} m (odometry {})",
                 report["odometry_ate_rmse_m"]
-            );
+            )?;
         }
     }
     Ok(())

@@ -7,6 +7,6 @@ pub fn run() -> anyhow::Result<()> {
         lidar: Some(LidarConfig::default()),
         ..SensorConfig::default()
     };
-    println!("{}", serde_json::to_string_pretty(&cfg)?);
+    outln!("{}", serde_json::to_string_pretty(&cfg)?)?;
     Ok(())
 }

@@ -36,10 +36,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         if !addr.ip().is_loopback() {
             tracing::warn!(%addr, "listening beyond loopback: the API has no authentication");
         }
-        println!(
+        outln!(
             "dikslam listening on http://{addr} (db {}; API page http://{addr}/docs/)",
             config.store.db_path.display()
-        );
+        )?;
         std::io::stdout().flush()?;
         app.run_until(shutdown_signal()).await?;
         anyhow::Ok(())

@@ -40,11 +40,11 @@ pub fn run(args: SignatureArgs) -> anyhow::Result<()> {
     if args.json {
         let v =
             serde_json::json!({ "dis": d, "sim_abs": s, "blank": [a.is_blank(), b.is_blank()] });
-        println!("{v}");
+        outln!("{v}")?;
     } else {
-        println!("Dis {d:.4}\nSim_abs {s:.1}");
+        outln!("Dis {d:.4}\nSim_abs {s:.1}")?;
         if a.is_blank() || b.is_blank() {
-            println!("note: an image is too dark to have a signature");
+            outln!("note: an image is too dark to have a signature")?;
         }
     }
     Ok(())

@@ -55,7 +55,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if args.preview {
         let img = dikslam::sim::preview::preview(&world)?;
         img.save(&args.output)?;
-        println!("wrote {}", args.output.display());
+        outln!("wrote {}", args.output.display())?;
         return Ok(());
     }
     let sun =
@@ -92,13 +92,13 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             bar.set_position(done as u64)
         })?;
         bar.finish_and_clear();
-        println!(
+        outln!(
             "wrote {} frames, {:.1} MB to {}",
             summary.frames,
             summary.bytes as f64 / 1e6,
             dir.display()
-        );
+        )?;
     }
-    println!("took {:.1} s", started.elapsed().as_secs_f64());
+    outln!("took {:.1} s", started.elapsed().as_secs_f64())?;
     Ok(())
 }

@@ -116,12 +116,15 @@ impl ChangeTracker {
             })
             .map(|(&c, &k)| (c, k))
             .collect();
-        let found = regions(
-            &cells,
-            grid.resolution_m(),
-            config.min_cells,
-            config.gap_cells,
-        );
+        let (mut found, small): (Vec<_>, Vec<_>) =
+            regions(&cells, grid.resolution_m(), 1, config.gap_cells)
+                .into_iter()
+                .partition(|r| r.cells >= config.min_cells);
+        found.extend(sparse_objects(
+            &small,
+            config.sparse_link_m,
+            config.sparse_min_parts,
+        ));
         let mut fresh = Vec::new();
         for r in found {
             let near = self.reported.iter_mut().find(|q| {
@@ -193,6 +196,52 @@ pub fn regions(
         }
     }
     out
+}
+
+/// Chains small regions of one kind whose centres lie within `link_m` of each other, and
+/// makes each chain of at least `min_parts` one region centred on the mean of its parts'
+/// centres: the legs of a removed table, which alone are too small to trust.
+pub fn sparse_objects(parts: &[ChangeRegion], link_m: f64, min_parts: usize) -> Vec<ChangeRegion> {
+    let mut chain: Vec<usize> = (0..parts.len()).collect();
+    fn root(chain: &mut [usize], mut i: usize) -> usize {
+        while chain[i] != i {
+            chain[i] = chain[chain[i]];
+            i = chain[i];
+        }
+        i
+    }
+    for i in 0..parts.len() {
+        for j in i + 1..parts.len() {
+            let (a, b) = (&parts[i], &parts[j]);
+            if a.kind == b.kind
+                && (a.centroid_x_m - b.centroid_x_m).hypot(a.centroid_y_m - b.centroid_y_m)
+                    <= link_m
+            {
+                let (ri, rj) = (root(&mut chain, i), root(&mut chain, j));
+                chain[ri.max(rj)] = ri.min(rj);
+            }
+        }
+    }
+    let mut groups: BTreeMap<usize, Vec<&ChangeRegion>> = BTreeMap::new();
+    for (i, part) in parts.iter().enumerate() {
+        let r = root(&mut chain, i);
+        groups.entry(r).or_default().push(part);
+    }
+    groups
+        .into_values()
+        .filter(|g| g.len() >= min_parts)
+        .map(|g| {
+            let k = g.len() as f64;
+            ChangeRegion {
+                id: 0,
+                kind: g[0].kind,
+                centroid_x_m: g.iter().map(|r| r.centroid_x_m).sum::<f64>() / k,
+                centroid_y_m: g.iter().map(|r| r.centroid_y_m).sum::<f64>() / k,
+                cells: g.iter().map(|r| r.cells).sum(),
+                area_m2: g.iter().map(|r| r.area_m2).sum(),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -291,5 +340,43 @@ mod tests {
         assert!((r[0].centroid_x_m - 0.15).abs() < 1e-12);
         assert_eq!(r[1].kind, ChangeKind::Appeared);
         assert!((r[1].centroid_x_m - 0.6).abs() < 1e-12);
+    }
+
+    fn part(x: f64, y: f64, kind: ChangeKind) -> ChangeRegion {
+        ChangeRegion {
+            id: 9,
+            kind,
+            centroid_x_m: x,
+            centroid_y_m: y,
+            cells: 2,
+            area_m2: 0.005,
+        }
+    }
+
+    #[test]
+    fn a_table_s_legs_chain_into_one_object_and_two_stray_cells_do_not() {
+        let r = ChangeKind::Removed;
+        // Four legs of a 1.2 m × 0.8 m table at (5, 2), two strays 3 m away, and one leg
+        // that appeared rather than vanished.
+        let parts = vec![
+            part(4.45, 1.66, r),
+            part(5.55, 1.66, r),
+            part(4.45, 2.34, r),
+            part(5.55, 2.34, r),
+            part(8.0, 2.0, r),
+            part(8.5, 2.5, r),
+            part(5.55, 2.4, ChangeKind::Appeared),
+        ];
+        let objects = sparse_objects(&parts, 1.2, 3);
+        assert_eq!(objects.len(), 1, "{objects:?}");
+        let o = &objects[0];
+        assert_eq!((o.kind, o.cells), (r, 8));
+        assert!((o.centroid_x_m - 5.0).abs() < 1e-9 && (o.centroid_y_m - 2.0).abs() < 1e-9);
+        // Three legs still make the table, 0.22 m off its centre.
+        let three = sparse_objects(&parts[1..4], 1.2, 3);
+        assert_eq!(three.len(), 1);
+        assert!((three[0].centroid_x_m - 5.0).hypot(three[0].centroid_y_m - 2.0) < 0.3);
+        // Legs further apart than the link are separate.
+        assert!(sparse_objects(&parts[..4], 0.5, 3).is_empty());
     }
 }

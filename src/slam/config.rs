@@ -219,6 +219,11 @@ pub struct ChangeConfig {
     pub structure_margin_cells: i32,
     /// A region this close to a reported one of the same kind is the same change.
     pub same_change_radius_m: f64,
+    /// Regions under `min_cells` whose centres lie this close together, chained, form one
+    /// object (a table's four legs are 1–3 cells each, 0.7–1.1 m apart).
+    pub sparse_link_m: f64,
+    /// Small regions such a chain needs to count as one object.
+    pub sparse_min_parts: usize,
 }
 
 impl Default for ChangeConfig {
@@ -226,8 +231,10 @@ impl Default for ChangeConfig {
         Self {
             min_cells: 12,
             gap_cells: 2,
-            structure_margin_cells: 1,
+            structure_margin_cells: 2,
             same_change_radius_m: 0.5,
+            sparse_link_m: 1.2,
+            sparse_min_parts: 3,
         }
     }
 }
@@ -438,6 +445,10 @@ impl SessionConfig {
             return Err(bad("changes.structure_margin_cells", "must lie in 0..=10"));
         }
         positive("changes.same_change_radius_m", c.same_change_radius_m)?;
+        positive("changes.sparse_link_m", c.sparse_link_m)?;
+        if c.sparse_min_parts < 2 {
+            return Err(bad("changes.sparse_min_parts", "must be at least 2"));
+        }
         let r = &self.refine;
         if r.submap_keyframes == 0 {
             return Err(bad("refine.submap_keyframes", "must be at least 1"));
