@@ -297,7 +297,10 @@ impl ParticleFilter {
         cov
     }
 
-    /// §9.5: weighted mean; if the spread is over 0.5 m, the mean of the heaviest 0.25 m cluster.
+    /// §9.5: weighted mean; if the spread is over 0.5 m, the mean of the heaviest 0.25 m cluster,
+    /// unless the cloud is merely diffuse: when the mean has at least half as much weight within
+    /// 0.5 m as that cluster's mean has, the mean stays (in a diffuse cloud the heaviest cell is
+    /// chance, and the estimate jumped metres from frame to frame in an open hall).
     pub fn estimate(&self) -> Pose2 {
         let w = self.weights();
         let mean = weighted_mean(self.poses.iter().copied().zip(w.iter().copied()));
@@ -311,26 +314,37 @@ impl ParticleFilter {
         if spread <= 0.5 {
             return mean;
         }
+        let cell = |p: &Pose2| ((p.x / 0.25).floor() as i64, (p.y / 0.25).floor() as i64);
         let mut clusters: HashMap<(i64, i64), f64> = HashMap::new();
         for (p, wi) in self.poses.iter().zip(&w) {
-            let key = ((p.x / 0.25).floor() as i64, (p.y / 0.25).floor() as i64);
-            *clusters.entry(key).or_insert(0.0) += wi;
+            *clusters.entry(cell(p)).or_insert(0.0) += wi;
         }
-        let best = clusters
+        let Some(best) = clusters
             .iter()
             .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(a.0)))
-            .map(|(k, _)| *k);
-        match best {
-            Some(k) => weighted_mean(
-                self.poses
-                    .iter()
-                    .copied()
-                    .zip(w.iter().copied())
-                    .filter(|(p, _)| {
-                        ((p.x / 0.25).floor() as i64, (p.y / 0.25).floor() as i64) == k
-                    }),
-            ),
-            None => mean,
+            .map(|(k, _)| *k)
+        else {
+            return mean;
+        };
+        let mode = weighted_mean(
+            self.poses
+                .iter()
+                .copied()
+                .zip(w.iter().copied())
+                .filter(|(p, _)| cell(p) == best),
+        );
+        let near = |c: &Pose2| -> f64 {
+            self.poses
+                .iter()
+                .zip(&w)
+                .filter(|(p, _)| (p.x - c.x).hypot(p.y - c.y) <= 0.5)
+                .map(|(_, w)| w)
+                .sum()
+        };
+        if near(&mean) >= 0.5 * near(&mode) {
+            mean
+        } else {
+            mode
         }
     }
 }
@@ -562,5 +576,28 @@ mod tests {
         );
         let e = pf.estimate();
         assert!(e.x.abs() < 0.05, "{e:?}");
+    }
+
+    #[test]
+    fn a_diffuse_cloud_keeps_its_mean() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let cfg = MclConfig {
+            particles: 500,
+            ..MclConfig::default()
+        };
+        let mut pf = ParticleFilter::new(cfg, Pose2::identity(), 0.0, 0.0, &mut rng);
+        // One wide mode (σ 1.5 m): its heaviest 0.25 m cell lies wherever chance put it.
+        pf.reseed(
+            &[(Pose2::new(2.0, -1.0, 0.0), 1.0)],
+            1.5,
+            0.01,
+            0.0,
+            0.0,
+            &mut rng,
+        );
+        let e = pf.estimate();
+        let mean = weighted_mean(pf.poses.iter().copied().zip(pf.weights()));
+        assert!(e.distance(&mean) < 1e-9, "{e:?} vs mean {mean:?}");
+        assert!(e.distance(&Pose2::new(2.0, -1.0, 0.0)) < 0.3, "{e:?}");
     }
 }
