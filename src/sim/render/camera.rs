@@ -239,11 +239,11 @@ fn shade_surface(
                     .floor
                     .lookup(scene, lighting, cell, p[0], p[1], scratch);
             }
-            let (floor_mat, _) = scene.zone_materials(p[0], p[1]);
+            let (floor_mat, _) = scene.zone_materials_in(cell, p[0], p[1]);
             (floor_mat, (p[0], p[1]), 11, [0.0, 0.0, 1.0])
         }
         Surf::Ceiling => {
-            let (_, ceiling) = scene.zone_materials(p[0], p[1]);
+            let (_, ceiling) = scene.zone_materials_in(cell, p[0], p[1]);
             let n = [0.0, 0.0, -1.0];
             let lamp_here = lighting.lamps_on
                 && lamps.iter().any(|&li| {

@@ -27,10 +27,11 @@ pub fn shade_from_lattice(
     let (mat_idx, mat) = (mat, &scene.materials[mat as usize]);
     if mat.specular > 0.0 {
         if lighting.lamps_on {
-            for (slot, &li) in lamps.iter().enumerate() {
-                if known.lamp(slot) != Some(Path::Lit) {
-                    continue;
-                }
+            let mut lit = known.lit_slots();
+            while lit != 0 {
+                let slot = (lit.trailing_zeros() / 2) as usize;
+                lit &= lit - 1;
+                let Some(&li) = lamps.get(slot) else { break };
                 let Some((l, strength)) = lamp_mirror(&scene.lamps[li as usize], sp.p, sp.n) else {
                     continue;
                 };

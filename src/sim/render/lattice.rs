@@ -42,6 +42,18 @@ impl Known {
         self.field(0)
     }
 
+    /// The slots whose lamp the corners agree is lit, as bit `2·slot` (every second bit, so
+    /// slots come out in order of `trailing_zeros() / 2`).
+    pub fn lit_slots(&self) -> u64 {
+        const EVEN: u64 = 0x5555_5555_5555_5555;
+        // Slot fields start after the sun's two bits; only MAX_SLOTS of them are answers.
+        const SLOTS: u64 = (1 << (2 * MAX_SLOTS)) - 1;
+        let (w, a) = (self.word >> 2, self.agree >> 2);
+        let agreed = a & (a >> 1) & EVEN;
+        // Lit is code 0b10: high bit set, low bit clear.
+        (w >> 1) & !w & agreed & SLOTS
+    }
+
     /// The answer for lamp `slot` of the tile's lamp list, if the corners agree.
     pub fn lamp(&self, slot: usize) -> Option<Path> {
         if slot >= MAX_SLOTS {
@@ -183,11 +195,12 @@ impl Tile {
                 (u - ia as f64).clamp(0.0, 1.0),
                 (v - ib as f64).clamp(0.0, 1.0),
             );
-            [0, 1, 2].map(|j| {
+            let at = |j: usize| {
                 let lo = f64::from(light[0][j]) * (1.0 - fu) + f64::from(light[1][j]) * fu;
                 let hi = f64::from(light[2][j]) * (1.0 - fu) + f64::from(light[3][j]) * fu;
                 lo * (1.0 - fv) + hi * fv
-            })
+            };
+            [at(0), at(1), at(2)]
         });
         Lookup { known, light }
     }
@@ -217,6 +230,17 @@ mod tests {
         assert_eq!(k.lamp(1), Some(Path::Lit));
         assert_eq!(k.lamp(2), None, "never worked out");
         assert_eq!(k.lamp(MAX_SLOTS), None);
+        assert_eq!(k.lit_slots(), 1 << 2, "only slot 1 is agreed lit");
+        let all_lit = (0..MAX_SLOTS).fold(VALID | lit, |w, s| w | (lit << (2 + 2 * s)));
+        let k = Known {
+            word: all_lit,
+            agree: !0,
+        };
+        let slots: Vec<u32> = (0..64)
+            .filter(|b| k.lit_slots() >> b & 1 == 1)
+            .map(|b| b / 2)
+            .collect();
+        assert_eq!(slots, (0..MAX_SLOTS as u32).collect::<Vec<_>>());
         assert_eq!(Known::NONE.sun(), None);
     }
 

@@ -358,7 +358,7 @@ fn toward(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<Toward> {
         return None;
     }
     let inv = 1.0 / dist;
-    let l = d.map(|v| v * inv);
+    let l = [d[0] * inv, d[1] * inv, d[2] * inv];
     let nl = dot(n, l);
     if nl <= 0.0 || l[2] <= 0.0 {
         return None;
@@ -492,12 +492,14 @@ pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -
     let shadow = total > 0.0 && direct.blocked >= SHADOW_FRACTION * total;
     let t = &scene.tints;
     let (a, l, s) = (scene.ambient as f32, direct.lamps as f32, direct.sun as f32);
-    let irradiance = [0, 1, 2].map(|c| a * t.ambient[c] + l * t.lamps[c] + s * t.sun[c]);
-    let rgb = tone([0, 1, 2].map(|c| albedo[c] * irradiance[c]));
+    // Written out per channel (an array `map` here is not inlined).
+    let lit = |c: usize| albedo[c] * (a * t.ambient[c] + l * t.lamps[c] + s * t.sun[c]);
+    let rgb = tone([lit(0), lit(1), lit(2)]);
     let (sl, ss) = (spec[0] as f32, spec[1] as f32);
-    let gloss = [0, 1, 2].map(|c| sl * t.lamps[c] + ss * t.sun[c]);
+    let shine = |c: usize| sl * t.lamps[c] + ss * t.sun[c];
+    let gloss = [shine(0), shine(1), shine(2)];
     Shade {
-        rgb: [0, 1, 2].map(|c| rgb[c] + gloss[c]),
+        rgb: [rgb[0] + gloss[0], rgb[1] + gloss[1], rgb[2] + gloss[2]],
         shadow,
         highlight: gloss[0].min(gloss[1]).min(gloss[2]) >= HIGHLIGHT_THRESHOLD,
     }
@@ -514,5 +516,5 @@ fn tone(c: [f32; 3]) -> [f32; 3] {
     let over = (m - KNEE) / (1.0 - KNEE);
     let target = KNEE + (1.0 - KNEE) * (1.0 - (-over).exp());
     let k = target / m;
-    c.map(|v| v * k)
+    [c[0] * k, c[1] * k, c[2] * k]
 }

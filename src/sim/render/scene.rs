@@ -187,6 +187,53 @@ pub struct Grid {
     pub ny: usize,
     pub prims: Vec<Vec<Prim>>,
     pub lamps: Vec<Vec<u32>>,
+    /// Per cell, where the search for a point's zone can start (see [`ZoneHint`]).
+    pub zones: Vec<ZoneHint>,
+}
+
+/// What a grid cell says about the zone of a point in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ZoneHint {
+    /// No zone comes near the cell: the default floor and ceiling.
+    Default,
+    /// The first zone near the cell covers all of it.
+    Zone(u32),
+    /// Zones before this one do not come near the cell; search from it.
+    From(u32),
+}
+
+/// Slack around a cell when matching it with zones, metres: far above the rounding of a
+/// point's cell, so a point is always inside its cell grown by it.
+const ZONE_SLACK_M: f64 = 1e-9;
+
+/// The [`ZoneHint`] of every cell of `grid`.
+fn zone_hints(grid: &Grid, zones: &[ZoneR]) -> Vec<ZoneHint> {
+    let mut out = Vec::with_capacity(grid.nx * grid.ny);
+    for iy in 0..grid.ny {
+        for ix in 0..grid.nx {
+            let x0 = grid.origin[0] + ix as f64 * CELL_M - ZONE_SLACK_M;
+            let y0 = grid.origin[1] + iy as f64 * CELL_M - ZONE_SLACK_M;
+            let (x1, y1) = (
+                x0 + CELL_M + 2.0 * ZONE_SLACK_M,
+                y0 + CELL_M + 2.0 * ZONE_SLACK_M,
+            );
+            let near = zones
+                .iter()
+                .position(|z| z.min[0] <= x1 && z.max[0] >= x0 && z.min[1] <= y1 && z.max[1] >= y0);
+            out.push(match near {
+                None => ZoneHint::Default,
+                Some(i) => {
+                    let z = &zones[i];
+                    if z.min[0] <= x0 && z.max[0] >= x1 && z.min[1] <= y0 && z.max[1] >= y1 {
+                        ZoneHint::Zone(i as u32)
+                    } else {
+                        ZoneHint::From(i as u32)
+                    }
+                }
+            });
+        }
+    }
+    out
 }
 
 impl Grid {
@@ -355,7 +402,8 @@ impl Scene {
         let default_floor = zones.first().map_or(0, |z| z.floor);
         let default_ceiling = zones.first().map_or(0, |z| z.ceiling);
         let boxes = prim_boxes(&walls, &parts);
-        let grid = build_grid(&boxes, &lamps);
+        let mut grid = build_grid(&boxes, &lamps);
+        grid.zones = zone_hints(&grid, &zones);
         let lamp_index = LampIndex::build(&lamps, &boxes);
         let glints = Glints::new(&materials, &lamps);
         Ok(Self {
@@ -382,7 +430,24 @@ impl Scene {
 
     /// Floor and ceiling materials at (x, y).
     pub fn zone_materials(&self, x: f64, y: f64) -> (u32, u32) {
-        self.zones
+        self.zone_materials_in(self.grid.cell_of(x, y), x, y)
+    }
+
+    /// [`Scene::zone_materials`] for a point in grid cell `cell` (`grid.cell_of(x, y)`).
+    pub fn zone_materials_in(&self, cell: Option<usize>, x: f64, y: f64) -> (u32, u32) {
+        let hint = cell.and_then(|c| self.grid.zones.get(c).copied());
+        let start = match hint {
+            Some(ZoneHint::Default) => return (self.default_floor, self.default_ceiling),
+            Some(ZoneHint::Zone(i)) => {
+                if let Some(z) = self.zones.get(i as usize) {
+                    return (z.floor, z.ceiling);
+                }
+                0
+            }
+            Some(ZoneHint::From(i)) => i as usize,
+            None => 0,
+        };
+        self.zones[start.min(self.zones.len())..]
             .iter()
             .find(|z| x >= z.min[0] && x <= z.max[0] && y >= z.min[1] && y <= z.max[1])
             .map_or((self.default_floor, self.default_ceiling), |z| {
@@ -764,5 +829,6 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
         ny,
         prims,
         lamps: lamp_cells,
+        zones: Vec::new(),
     }
 }

@@ -105,7 +105,8 @@ fn value_noise(x: f64, y: f64, salt: u64) -> f32 {
 }
 
 fn scale(c: [f32; 3], k: f32) -> [f32; 3] {
-    c.map(|v| (v * k).clamp(0.0, 1.0))
+    let s = |v: f32| (v * k).clamp(0.0, 1.0);
+    [s(c[0]), s(c[1]), s(c[2])]
 }
 
 impl MaterialR {
