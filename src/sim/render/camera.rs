@@ -325,7 +325,7 @@ fn shade_surface(
             scene,
             lighting,
             &sp,
-            mat,
+            mat_idx,
             albedo,
             lamps,
             lattice.known,

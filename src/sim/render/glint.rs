@@ -1,13 +1,16 @@
 //! Where a lamp's mirror image on a surface is too faint to matter: for each material, the
 //! cosine between normal and half vector below which even the brightest lamp's specular term
-//! stays under [`FAINT`] (far below one grey level), so the term can be skipped.
+//! stays under [`FAINT`] (a fortieth of a grey level), so the term can be skipped.
 
 use super::lighting::LAMP_SPECULAR;
 use super::scene::LampR;
 use super::texture::MaterialR;
 
-/// Specular terms below this (0–1 scale) are left out.
-pub const FAINT: f64 = 1e-9;
+/// Specular terms below this (0–1 scale, 0.0255 grey levels) are left out. The sum of the
+/// skipped terms of a pixel stays well under a grey level, so a pixel's colour moves by at
+/// most one level where the rounding falls that way, and the highlight mask (a threshold of
+/// 51 levels) only where the term lies within that sum of the threshold.
+pub const FAINT: f64 = 1e-4;
 
 /// Per material, the squared cosine cut-off (0 where nothing may be skipped).
 #[derive(Debug, Clone, Default)]

@@ -5,7 +5,6 @@
 //! where they agree on every light (see `floor_cache` for what this can miss).
 
 use super::lighting::Path;
-use super::num::floor;
 
 /// Lattice spacing, metres (a power of two, so lattice points are exact offsets).
 pub const SPACING_M: f64 = 1.0 / 32.0;
@@ -147,13 +146,13 @@ struct Stored {
 /// The lattice points of one tile.
 #[derive(Debug, Clone)]
 pub struct Tile {
-    points: Box<[Stored]>,
+    points: Box<[Stored; SIDE * SIDE]>,
 }
 
 impl Default for Tile {
     fn default() -> Self {
         Self {
-            points: vec![Stored::default(); SIDE * SIDE].into_boxed_slice(),
+            points: Box::new([Stored::default(); SIDE * SIDE]),
         }
     }
 }
@@ -206,9 +205,10 @@ impl Tile {
     }
 }
 
-/// The lattice square `floor(v)` of a coordinate in lattice units within a tile.
+/// The lattice square `floor(v)` of a coordinate in lattice units within a tile (the cast
+/// truncates, which is the floor from 0 on, and takes anything below 0, or NaN, to 0).
 fn lattice_index(v: f64) -> usize {
-    (floor(v).max(0.0) as usize).min(PER_TILE - 1)
+    (v as usize).min(PER_TILE - 1)
 }
 
 #[cfg(test)]

@@ -412,21 +412,22 @@ pub fn specular(mat: &MaterialR, sp: &SurfacePoint, l: [f64; 3], strength: f64) 
     f64::from(mat.specular) * mat.lobe(nh) * strength
 }
 
-/// Shades a surface point with the material `mat` whose albedo there is `albedo`, lit by the
+/// Shades a surface point with material `mat_idx` whose albedo there is `albedo`, lit by the
 /// lamps `lamps` (every lamp that can reach it). Lights whose path `known` answers (by slot in
-/// `lamps`) are not traced.
+/// `lamps`) are not traced. Lamp glints below [`super::glint::FAINT`] are left out.
 #[allow(clippy::too_many_arguments)]
 pub fn shade(
     scene: &Scene,
     lighting: &Lights,
     sp: &SurfacePoint,
-    mat: &MaterialR,
+    mat_idx: u32,
     albedo: [f32; 3],
     lamps: &[u32],
     known: Known,
     scratch: &mut Scratch,
 ) -> Shade {
-    let SurfacePoint { p, n, .. } = *sp;
+    let mat = &scene.materials[mat_idx as usize];
+    let SurfacePoint { p, n, view } = *sp;
     let origin = [
         p[0] + n[0] * RAY_EPS,
         p[1] + n[1] * RAY_EPS,
@@ -446,7 +447,8 @@ pub fn shade(
             match path {
                 Path::Lit => {
                     direct.lamps += t.e;
-                    if glossy {
+                    let h = [t.l[0] + view[0], t.l[1] + view[1], t.l[2] + view[2]];
+                    if glossy && !scene.glints.faint(mat_idx, n, h) {
                         spec_lamps += specular(mat, sp, t.l, t.spec);
                     }
                 }

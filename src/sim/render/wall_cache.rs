@@ -27,8 +27,9 @@ struct WallTile {
 pub struct WallCache {
     scene_id: u64,
     lights: Option<Lights>,
-    /// Index of each wall's first tile; its left side's tiles come first.
-    first: Vec<usize>,
+    /// Index of each wall's first tile (its left side's tiles come first), and its tiles
+    /// along and up one side.
+    first: Vec<(usize, (usize, usize))>,
     tiles: Vec<Option<WallTile>>,
     used: usize,
 }
@@ -54,8 +55,8 @@ impl WallCache {
             self.first.clear();
             let mut total = 0;
             for w in &scene.walls {
-                self.first.push(total);
                 let (ns, nz) = tile_counts(w);
+                self.first.push((total, (ns, nz)));
                 total += 2 * ns * nz;
             }
             self.clear(total);
@@ -81,10 +82,9 @@ impl WallCache {
         z: f64,
         scratch: &mut Scratch,
     ) -> (Lookup, &[u32]) {
-        let (Some(w), Some(&first)) = (scene.walls.get(wi), self.first.get(wi)) else {
+        let (Some(w), Some(&(first, (ns, nz)))) = (scene.walls.get(wi), self.first.get(wi)) else {
             return (Lookup::NONE, &[]);
         };
-        let (ns, nz) = tile_counts(w);
         let is = ((s / TILE_M).max(0.0) as usize).min(ns - 1);
         let iz = ((z / TILE_M).max(0.0) as usize).min(nz - 1);
         let (s0, z0) = (is as f64 * TILE_M, iz as f64 * TILE_M);
