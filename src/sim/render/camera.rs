@@ -307,6 +307,7 @@ fn shade_surface(
         uv.0,
         uv.1,
         salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ u64::from(mat_idx),
+        &mut scratch.texture,
     );
     let sp = SurfacePoint { p, n, view };
     let shaded = match lattice.light {

@@ -27,12 +27,25 @@ pub fn shade_from_lattice(
     let (mat_idx, mat) = (mat, &scene.materials[mat as usize]);
     if mat.specular > 0.0 {
         if lighting.lamps_on {
+            let (p, n, v) = (sp.p, sp.n, sp.view);
+            let nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+            // The view direction mirrored about the normal.
+            let r = [
+                2.0 * nv * n[0] - v[0],
+                2.0 * nv * n[1] - v[1],
+                2.0 * nv * n[2] - v[2],
+            ];
             let mut lit = known.lit_slots();
             while lit != 0 {
                 let slot = (lit.trailing_zeros() / 2) as usize;
                 lit &= lit - 1;
                 let Some(&li) = lamps.get(slot) else { break };
-                let Some((l, strength)) = lamp_mirror(&scene.lamps[li as usize], sp.p, sp.n) else {
+                let lamp = &scene.lamps[li as usize];
+                let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
+                if scene.glints.surely_faint(mat_idx, r, d) {
+                    continue;
+                }
+                let Some((l, strength)) = lamp_mirror(lamp, p, n) else {
                     continue;
                 };
                 let h = [l[0] + sp.view[0], l[1] + sp.view[1], l[2] + sp.view[2]];

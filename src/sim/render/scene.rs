@@ -6,7 +6,7 @@ use super::glint::Glints;
 use super::lamp_index::LampIndex;
 use super::num::cell_index;
 use super::shadow_memo::LampMemo;
-use super::texture::MaterialR;
+use super::texture::{MaterialR, TextureMemo};
 use super::wall_cache::WallCache;
 use crate::sim::SimError;
 use crate::sim::world::{LightColors, Object, ObjectKind, OpeningKind, Side, World};
@@ -284,6 +284,7 @@ pub struct Scratch {
     pub lamp_memo: LampMemo,
     pub floor_cache: FloorCache,
     pub wall_cache: WallCache,
+    pub texture: TextureMemo,
 }
 
 impl Scratch {

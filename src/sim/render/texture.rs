@@ -14,6 +14,8 @@ pub enum PatternR {
     },
     Tiles {
         size: f64,
+        /// Grout width as a fraction of a tile.
+        grout_frac: f64,
         grout: [f32; 3],
         jitter: f32,
     },
@@ -56,6 +58,7 @@ impl From<&Material> for MaterialR {
                 jitter,
             } => PatternR::Tiles {
                 size: size_m.max(1e-3),
+                grout_frac: 0.012 / size_m.max(1e-3),
                 grout: unit(grout),
                 jitter: jitter as f32,
             },
@@ -86,19 +89,59 @@ fn whole(x: f32) -> Option<i32> {
 /// A hash of two integer lattice coordinates to [0, 1).
 fn lattice(ix: i64, iy: i64, salt: u64) -> f32 {
     let h = mix64((ix as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (iy as u64) ^ salt);
-    (h >> 40) as f32 / (1u64 << 24) as f32
+    // Below 2^24, so the u32 converts exactly (and faster than a u64).
+    ((h >> 40) as u32) as f32 / (1u64 << 24) as f32
+}
+
+/// The last lattice hashes worked out, keyed by lattice cell and salt: neighbouring pixels
+/// (down a column) mostly fall in the same texture cell. The hashes are a pure function of the
+/// key, so what the memo holds never changes a colour.
+#[derive(Debug, Clone, Default)]
+pub struct TextureMemo {
+    /// The four corners of a value-noise cell.
+    corners: Option<([i64; 2], u64, [f32; 4])>,
+    /// One cell's hash (tiles, text).
+    cell: Option<([i64; 2], u64, f32)>,
+}
+
+impl TextureMemo {
+    fn corners(&mut self, ix: i64, iy: i64, salt: u64) -> [f32; 4] {
+        if let Some((k, s, v)) = self.corners
+            && k == [ix, iy]
+            && s == salt
+        {
+            return v;
+        }
+        let v = [
+            lattice(ix, iy, salt),
+            lattice(ix + 1, iy, salt),
+            lattice(ix, iy + 1, salt),
+            lattice(ix + 1, iy + 1, salt),
+        ];
+        self.corners = Some(([ix, iy], salt, v));
+        v
+    }
+
+    fn cell(&mut self, ix: i64, iy: i64, salt: u64) -> f32 {
+        if let Some((k, s, v)) = self.cell
+            && k == [ix, iy]
+            && s == salt
+        {
+            return v;
+        }
+        let v = lattice(ix, iy, salt);
+        self.cell = Some(([ix, iy], salt, v));
+        v
+    }
 }
 
 /// Smooth value noise in [0, 1).
-fn value_noise(x: f64, y: f64, salt: u64) -> f32 {
+fn value_noise(x: f64, y: f64, salt: u64, memo: &mut TextureMemo) -> f32 {
     let (fx, fy) = (floor(x), floor(y));
     let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
     let (ix, iy) = (fx as i64, fy as i64);
-    let a = lattice(ix, iy, salt);
-    let b = lattice(ix + 1, iy, salt);
-    let c = lattice(ix, iy + 1, salt);
-    let d = lattice(ix + 1, iy + 1, salt);
+    let [a, b, c, d] = memo.corners(ix, iy, salt);
     let top = a + (b - a) * sx;
     let bot = c + (d - c) * sx;
     top + (bot - top) * sy
@@ -120,26 +163,26 @@ impl MaterialR {
     }
 
     /// Albedo at surface coordinates (u, v) in metres; `salt` separates surfaces.
-    pub fn albedo_at(&self, u: f64, v: f64, salt: u64) -> [f32; 3] {
+    pub fn albedo_at(&self, u: f64, v: f64, salt: u64, memo: &mut TextureMemo) -> [f32; 3] {
         match self.pattern {
             PatternR::Plain => self.albedo,
             PatternR::Noise { amount, inv_scale } => {
-                let n = value_noise(u * inv_scale, v * inv_scale, salt) * 2.0 - 1.0;
+                let n = value_noise(u * inv_scale, v * inv_scale, salt, memo) * 2.0 - 1.0;
                 scale(self.albedo, 1.0 + amount * n)
             }
             PatternR::Tiles {
                 size,
+                grout_frac: g,
                 grout,
                 jitter,
             } => {
                 let (gu, gv) = (u / size, v / size);
                 let (iu, iv) = (floor(gu), floor(gv));
                 let (fu, fv) = (gu - iu, gv - iv);
-                let g = 0.012 / size;
                 if fu < g || fv < g || fu > 1.0 - g || fv > 1.0 - g {
                     grout
                 } else {
-                    let j = lattice(iu as i64, iv as i64, salt) * 2.0 - 1.0;
+                    let j = memo.cell(iu as i64, iv as i64, salt) * 2.0 - 1.0;
                     scale(self.albedo, 1.0 + jitter * j)
                 }
             }
@@ -154,7 +197,7 @@ impl MaterialR {
                 let row = v / line;
                 let row_i = floor(row);
                 let in_line = row - row_i < 0.55;
-                let word = lattice(floor(u / (line * 1.6)) as i64, row_i as i64, salt);
+                let word = memo.cell(floor(u / (line * 1.6)) as i64, row_i as i64, salt);
                 if in_line && word > 0.35 {
                     ink
                 } else {
