@@ -8,14 +8,12 @@ use super::floor_cache::FloorCache;
 use super::floor_light::shade_from_lattice;
 use super::lattice::Lookup;
 use super::lighting::{Direct, Lighting, Lights, Shade, SurfacePoint, finish, shade};
-use super::scene::{Hit2, Prim, Scene, Scratch, WallSurface};
+use super::scene::{Hit2, LAMP_PANEL_M, Prim, Scene, Scratch, WallSurface};
 use super::wall_cache::WallCache;
 use crate::geometry::{CameraIntrinsics, Pose3};
 
 /// Farthest horizontal distance a camera ray is followed, metres.
 const MAX_RANGE_M: f64 = 30.0;
-/// Half size of the bright lamp panel on the ceiling, metres.
-const LAMP_PANEL_M: f64 = 0.3;
 
 /// One rendered view before sensor noise.
 #[derive(Debug, Clone, PartialEq)]
@@ -230,7 +228,11 @@ fn shade_surface(
     };
     let mut lattice = Lookup::NONE;
     let mut ambient_only = false;
-    let cell = scene.grid.cell_of(p[0], p[1]);
+    // Walls take their lamps from their tiles and need no grid cell.
+    let cell = match surf {
+        Surf::Wall { .. } => None,
+        _ => scene.grid.cell_of(p[0], p[1]),
+    };
     let mut lamps: &[u32] = cell.map_or(&[], |c| &scene.grid.lamps[c]);
     let (mat_idx, uv, salt, n) = match surf {
         Surf::Floor => {
@@ -245,8 +247,9 @@ fn shade_surface(
         Surf::Ceiling => {
             let (_, ceiling) = scene.zone_materials_in(cell, p[0], p[1]);
             let n = [0.0, 0.0, -1.0];
+            let panels: &[u32] = cell.map_or(&[], |c| &scene.grid.panels[c]);
             let lamp_here = lighting.lamps_on
-                && lamps.iter().any(|&li| {
+                && panels.iter().any(|&li| {
                     let l = &scene.lamps[li as usize];
                     (l.pos[0] - p[0]).abs() < LAMP_PANEL_M && (l.pos[1] - p[1]).abs() < LAMP_PANEL_M
                 });

@@ -3,6 +3,7 @@
 //! pixel, for the lights the lattice says reach it (lamps whose term is negligible there, see
 //! `glint`, are skipped).
 
+use super::glint::surely_faint;
 use super::lattice::Known;
 use super::lighting::{
     Direct, Lights, Path, SUN_SPECULAR, Shade, SurfacePoint, finish, lamp_mirror, specular,
@@ -13,6 +14,7 @@ use super::scene::Scene;
 /// and its interpolated direct light `light` (received from the lamps, received from the sun,
 /// blocked).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub fn shade_from_lattice(
     scene: &Scene,
     lighting: &Lights,
@@ -35,6 +37,7 @@ pub fn shade_from_lattice(
                 2.0 * nv * n[1] - v[1],
                 2.0 * nv * n[2] - v[2],
             ];
+            let k = scene.glints.twice_cutoff(mat_idx);
             let mut lit = known.lit_slots();
             while lit != 0 {
                 let slot = (lit.trailing_zeros() / 2) as usize;
@@ -42,7 +45,7 @@ pub fn shade_from_lattice(
                 let Some(&li) = lamps.get(slot) else { break };
                 let lamp = &scene.lamps[li as usize];
                 let d = [lamp.pos[0] - p[0], lamp.pos[1] - p[1], lamp.pos[2] - p[2]];
-                if scene.glints.surely_faint(mat_idx, r, d) {
+                if surely_faint(k, r, d) {
                     continue;
                 }
                 let Some((l, strength)) = lamp_mirror(lamp, p, n) else {

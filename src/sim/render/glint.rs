@@ -66,19 +66,17 @@ impl Glints {
     /// the normal's frame), so the term is faint where α is over twice the cut-off angle.
     #[inline]
     pub fn surely_faint(&self, mat: u32, r: [f64; 3], d: [f64; 3]) -> bool {
-        let k = self
-            .twice
+        surely_faint(self.twice_cutoff(mat), r, d)
+    }
+
+    /// The cosine of twice material `mat`'s cut-off angle, less a margin, for
+    /// [`surely_faint`] (−∞ where nothing may be skipped).
+    #[inline]
+    pub fn twice_cutoff(&self, mat: u32) -> f64 {
+        self.twice
             .get(mat as usize)
             .copied()
-            .unwrap_or(f64::NEG_INFINITY);
-        let rd = r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        // cos α = rd / |d| < k.
-        if k >= 0.0 {
-            rd <= 0.0 || rd * rd < k * k * dd
-        } else {
-            rd < 0.0 && rd * rd > k * k * dd
-        }
+            .unwrap_or(f64::NEG_INFINITY)
     }
 
     /// Whether a lamp's term is negligible for material `mat` where the normal `n` and the
@@ -88,6 +86,19 @@ impl Glints {
         let nh = n[0] * h[0] + n[1] * h[1] + n[2] * h[2];
         let hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
         nh <= 0.0 || nh * nh < self.cos2.get(mat as usize).copied().unwrap_or(0.0) * hh
+    }
+}
+
+/// [`Glints::surely_faint`] with the material's [`Glints::twice_cutoff`] `k`.
+#[inline]
+pub fn surely_faint(k: f64, r: [f64; 3], d: [f64; 3]) -> bool {
+    let rd = r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
+    let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    // cos α = rd / |d| < k.
+    if k >= 0.0 {
+        rd <= 0.0 || rd * rd < k * k * dd
+    } else {
+        rd < 0.0 && rd * rd > k * k * dd
     }
 }
 

@@ -488,6 +488,7 @@ pub struct Direct {
 
 /// The colour and mask bits from the direct light a point receives and misses, and its
 /// specular terms of the lamps and of the sun. Each light is tinted by its colour.
+#[inline]
 pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -> Shade {
     let received = scene.ambient + direct.lamps + direct.sun;
     let total = received + direct.blocked;
@@ -509,6 +510,7 @@ pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -
 
 /// Compresses bright diffuse colours smoothly towards 1 with one factor for all channels, so a
 /// sunlit patch keeps its hue instead of clipping to white.
+#[inline]
 fn tone(c: [f32; 3]) -> [f32; 3] {
     const KNEE: f32 = 0.85;
     let m = c[0].max(c[1]).max(c[2]);

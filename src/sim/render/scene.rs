@@ -189,6 +189,9 @@ pub struct Grid {
     pub lamps: Vec<Vec<u32>>,
     /// Per cell, where the search for a point's zone can start (see [`ZoneHint`]).
     pub zones: Vec<ZoneHint>,
+    /// Per cell, the lamps of its list whose ceiling panel (half size `LAMP_PANEL_M`) may
+    /// reach into it.
+    pub panels: Vec<Vec<u32>>,
 }
 
 /// What a grid cell says about the zone of a point in it.
@@ -205,6 +208,32 @@ pub enum ZoneHint {
 /// Slack around a cell when matching it with zones, metres: far above the rounding of a
 /// point's cell, so a point is always inside its cell grown by it.
 const ZONE_SLACK_M: f64 = 1e-9;
+
+/// Half size of a lamp's bright ceiling panel, metres (the camera draws it).
+pub const LAMP_PANEL_M: f64 = 0.3;
+
+/// For every cell of `grid`, the lamps of its lamp list whose panel comes within a
+/// millimetre of the cell.
+fn panel_lists(grid: &Grid, lamps: &[LampR]) -> Vec<Vec<u32>> {
+    let reach = LAMP_PANEL_M + 1e-3;
+    (0..grid.nx * grid.ny)
+        .map(|c| {
+            let x0 = grid.origin[0] + (c % grid.nx) as f64 * CELL_M;
+            let y0 = grid.origin[1] + (c / grid.nx) as f64 * CELL_M;
+            grid.lamps[c]
+                .iter()
+                .copied()
+                .filter(|&li| {
+                    let l = &lamps[li as usize].pos;
+                    l[0] > x0 - reach
+                        && l[0] < x0 + CELL_M + reach
+                        && l[1] > y0 - reach
+                        && l[1] < y0 + CELL_M + reach
+                })
+                .collect()
+        })
+        .collect()
+}
 
 /// The [`ZoneHint`] of every cell of `grid`.
 fn zone_hints(grid: &Grid, zones: &[ZoneR]) -> Vec<ZoneHint> {
@@ -405,6 +434,7 @@ impl Scene {
         let boxes = prim_boxes(&walls, &parts);
         let mut grid = build_grid(&boxes, &lamps);
         grid.zones = zone_hints(&grid, &zones);
+        grid.panels = panel_lists(&grid, &lamps);
         let lamp_index = LampIndex::build(&lamps, &boxes);
         let glints = Glints::new(&materials, &lamps);
         Ok(Self {
@@ -831,5 +861,6 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
         prims,
         lamps: lamp_cells,
         zones: Vec::new(),
+        panels: Vec::new(),
     }
 }
