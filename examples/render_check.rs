@@ -137,16 +137,31 @@ fn time(frames: usize) -> Res<()> {
         for k in 0..2 * poses.len() {
             go(k, &mut scratch);
         }
-        let t0 = thread_cpu_ns()?;
         let w0 = std::time::Instant::now();
+        let mut each = Vec::with_capacity(frames);
         for k in 0..frames {
+            let t0 = thread_cpu_ns()?;
             go(k, &mut scratch);
+            each.push((thread_cpu_ns()? - t0) as f64 / 1e6);
         }
-        let cpu = (thread_cpu_ns()? - t0) as f64 / frames as f64 / 1e6;
         let wall = w0.elapsed().as_secs_f64() * 1e3 / frames as f64;
+        let cpu = each.iter().sum::<f64>() / frames as f64;
+        // Per view of the four, the least CPU time any of its frames took: the least disturbed
+        // by other work on a shared machine.
+        let least: Vec<f64> = (0..poses.len())
+            .map(|v| {
+                each.iter()
+                    .skip(v)
+                    .step_by(poses.len())
+                    .fold(f64::INFINITY, |a, &b| a.min(b))
+            })
+            .collect();
+        let least_mean = least.iter().sum::<f64>() / least.len() as f64;
         println!(
-            "{name}: CPU {cpu:.2} ms/frame ({:.1} fps), wall {wall:.2} ms/frame, {frames} frames",
-            1e3 / cpu
+            "{name}: CPU mean {cpu:.2} ms/frame ({:.1} fps), least per view {least_mean:.2} ms \
+             ({:.1} fps), wall {wall:.2} ms/frame, {frames} frames",
+            1e3 / cpu,
+            1e3 / least_mean
         );
     }
     Ok(())

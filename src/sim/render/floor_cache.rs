@@ -68,9 +68,9 @@ impl FloorCache {
         scratch: &mut Scratch,
     ) -> Lookup {
         let g = &scene.grid;
-        let (cx, cy) = (cell % g.nx, cell / g.nx);
-        let x0 = g.origin[0] + cx as f64 * CELL_M;
-        let y0 = g.origin[1] + cy as f64 * CELL_M;
+        let Some(&[x0, y0]) = g.corners.get(cell) else {
+            return Lookup::NONE;
+        };
         let (u, v) = ((x - x0) * PER_CELL as f64, (y - y0) * PER_CELL as f64);
         if self.tiles.get(cell).is_some_and(Option::is_none) {
             if self.used >= MAX_TILES {

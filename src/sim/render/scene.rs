@@ -192,6 +192,8 @@ pub struct Grid {
     /// Per cell, the lamps of its list whose ceiling panel (half size `LAMP_PANEL_M`) may
     /// reach into it.
     pub panels: Vec<Vec<u32>>,
+    /// Per cell, its lowest corner `origin + (ix, iy)·CELL_M` (no division by `nx` per pixel).
+    pub corners: Vec<[f64; 2]>,
 }
 
 /// What a grid cell says about the zone of a point in it.
@@ -862,5 +864,14 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
         lamps: lamp_cells,
         zones: Vec::new(),
         panels: Vec::new(),
+        corners: (0..nx * ny)
+            .map(|c| {
+                let (cx, cy) = (c % nx, c / nx);
+                [
+                    origin[0] + cx as f64 * CELL_M,
+                    origin[1] + cy as f64 * CELL_M,
+                ]
+            })
+            .collect(),
     }
 }
