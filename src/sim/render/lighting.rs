@@ -358,7 +358,7 @@ fn toward(lamp: &LampR, p: [f64; 3], n: [f64; 3]) -> Option<Toward> {
         return None;
     }
     let inv = 1.0 / dist;
-    let l = d.map(|v| v * inv);
+    let l = [d[0] * inv, d[1] * inv, d[2] * inv];
     let nl = dot(n, l);
     if nl <= 0.0 || l[2] <= 0.0 {
         return None;
@@ -412,21 +412,22 @@ pub fn specular(mat: &MaterialR, sp: &SurfacePoint, l: [f64; 3], strength: f64) 
     f64::from(mat.specular) * mat.lobe(nh) * strength
 }
 
-/// Shades a surface point with the material `mat` whose albedo there is `albedo`, lit by the
+/// Shades a surface point with material `mat_idx` whose albedo there is `albedo`, lit by the
 /// lamps `lamps` (every lamp that can reach it). Lights whose path `known` answers (by slot in
-/// `lamps`) are not traced.
+/// `lamps`) are not traced. Lamp glints below [`super::glint::FAINT`] are left out.
 #[allow(clippy::too_many_arguments)]
 pub fn shade(
     scene: &Scene,
     lighting: &Lights,
     sp: &SurfacePoint,
-    mat: &MaterialR,
+    mat_idx: u32,
     albedo: [f32; 3],
     lamps: &[u32],
     known: Known,
     scratch: &mut Scratch,
 ) -> Shade {
-    let SurfacePoint { p, n, .. } = *sp;
+    let mat = &scene.materials[mat_idx as usize];
+    let SurfacePoint { p, n, view } = *sp;
     let origin = [
         p[0] + n[0] * RAY_EPS,
         p[1] + n[1] * RAY_EPS,
@@ -446,7 +447,8 @@ pub fn shade(
             match path {
                 Path::Lit => {
                     direct.lamps += t.e;
-                    if glossy {
+                    let h = [t.l[0] + view[0], t.l[1] + view[1], t.l[2] + view[2]];
+                    if glossy && !scene.glints.faint(mat_idx, n, h) {
                         spec_lamps += specular(mat, sp, t.l, t.spec);
                     }
                 }
@@ -486,18 +488,21 @@ pub struct Direct {
 
 /// The colour and mask bits from the direct light a point receives and misses, and its
 /// specular terms of the lamps and of the sun. Each light is tinted by its colour.
+#[inline]
 pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -> Shade {
     let received = scene.ambient + direct.lamps + direct.sun;
     let total = received + direct.blocked;
     let shadow = total > 0.0 && direct.blocked >= SHADOW_FRACTION * total;
     let t = &scene.tints;
     let (a, l, s) = (scene.ambient as f32, direct.lamps as f32, direct.sun as f32);
-    let irradiance = [0, 1, 2].map(|c| a * t.ambient[c] + l * t.lamps[c] + s * t.sun[c]);
-    let rgb = tone([0, 1, 2].map(|c| albedo[c] * irradiance[c]));
+    // Written out per channel (an array `map` here is not inlined).
+    let lit = |c: usize| albedo[c] * (a * t.ambient[c] + l * t.lamps[c] + s * t.sun[c]);
+    let rgb = tone([lit(0), lit(1), lit(2)]);
     let (sl, ss) = (spec[0] as f32, spec[1] as f32);
-    let gloss = [0, 1, 2].map(|c| sl * t.lamps[c] + ss * t.sun[c]);
+    let shine = |c: usize| sl * t.lamps[c] + ss * t.sun[c];
+    let gloss = [shine(0), shine(1), shine(2)];
     Shade {
-        rgb: [0, 1, 2].map(|c| rgb[c] + gloss[c]),
+        rgb: [rgb[0] + gloss[0], rgb[1] + gloss[1], rgb[2] + gloss[2]],
         shadow,
         highlight: gloss[0].min(gloss[1]).min(gloss[2]) >= HIGHLIGHT_THRESHOLD,
     }
@@ -505,6 +510,7 @@ pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -
 
 /// Compresses bright diffuse colours smoothly towards 1 with one factor for all channels, so a
 /// sunlit patch keeps its hue instead of clipping to white.
+#[inline]
 fn tone(c: [f32; 3]) -> [f32; 3] {
     const KNEE: f32 = 0.85;
     let m = c[0].max(c[1]).max(c[2]);
@@ -514,5 +520,5 @@ fn tone(c: [f32; 3]) -> [f32; 3] {
     let over = (m - KNEE) / (1.0 - KNEE);
     let target = KNEE + (1.0 - KNEE) * (1.0 - (-over).exp());
     let k = target / m;
-    c.map(|v| v * k)
+    [c[0] * k, c[1] * k, c[2] * k]
 }

@@ -6,7 +6,7 @@ use super::glint::Glints;
 use super::lamp_index::LampIndex;
 use super::num::cell_index;
 use super::shadow_memo::LampMemo;
-use super::texture::MaterialR;
+use super::texture::{MaterialR, TextureMemo};
 use super::wall_cache::WallCache;
 use crate::sim::SimError;
 use crate::sim::world::{LightColors, Object, ObjectKind, OpeningKind, Side, World};
@@ -187,6 +187,84 @@ pub struct Grid {
     pub ny: usize,
     pub prims: Vec<Vec<Prim>>,
     pub lamps: Vec<Vec<u32>>,
+    /// Per cell, where the search for a point's zone can start (see [`ZoneHint`]).
+    pub zones: Vec<ZoneHint>,
+    /// Per cell, the lamps of its list whose ceiling panel (half size `LAMP_PANEL_M`) may
+    /// reach into it.
+    pub panels: Vec<Vec<u32>>,
+    /// Per cell, its lowest corner `origin + (ix, iy)·CELL_M` (no division by `nx` per pixel).
+    pub corners: Vec<[f64; 2]>,
+}
+
+/// What a grid cell says about the zone of a point in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ZoneHint {
+    /// No zone comes near the cell: the default floor and ceiling.
+    Default,
+    /// The first zone near the cell covers all of it.
+    Zone(u32),
+    /// Zones before this one do not come near the cell; search from it.
+    From(u32),
+}
+
+/// Slack around a cell when matching it with zones, metres: far above the rounding of a
+/// point's cell, so a point is always inside its cell grown by it.
+const ZONE_SLACK_M: f64 = 1e-9;
+
+/// Half size of a lamp's bright ceiling panel, metres (the camera draws it).
+pub const LAMP_PANEL_M: f64 = 0.3;
+
+/// For every cell of `grid`, the lamps of its lamp list whose panel comes within a
+/// millimetre of the cell.
+fn panel_lists(grid: &Grid, lamps: &[LampR]) -> Vec<Vec<u32>> {
+    let reach = LAMP_PANEL_M + 1e-3;
+    (0..grid.nx * grid.ny)
+        .map(|c| {
+            let x0 = grid.origin[0] + (c % grid.nx) as f64 * CELL_M;
+            let y0 = grid.origin[1] + (c / grid.nx) as f64 * CELL_M;
+            grid.lamps[c]
+                .iter()
+                .copied()
+                .filter(|&li| {
+                    let l = &lamps[li as usize].pos;
+                    l[0] > x0 - reach
+                        && l[0] < x0 + CELL_M + reach
+                        && l[1] > y0 - reach
+                        && l[1] < y0 + CELL_M + reach
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The [`ZoneHint`] of every cell of `grid`.
+fn zone_hints(grid: &Grid, zones: &[ZoneR]) -> Vec<ZoneHint> {
+    let mut out = Vec::with_capacity(grid.nx * grid.ny);
+    for iy in 0..grid.ny {
+        for ix in 0..grid.nx {
+            let x0 = grid.origin[0] + ix as f64 * CELL_M - ZONE_SLACK_M;
+            let y0 = grid.origin[1] + iy as f64 * CELL_M - ZONE_SLACK_M;
+            let (x1, y1) = (
+                x0 + CELL_M + 2.0 * ZONE_SLACK_M,
+                y0 + CELL_M + 2.0 * ZONE_SLACK_M,
+            );
+            let near = zones
+                .iter()
+                .position(|z| z.min[0] <= x1 && z.max[0] >= x0 && z.min[1] <= y1 && z.max[1] >= y0);
+            out.push(match near {
+                None => ZoneHint::Default,
+                Some(i) => {
+                    let z = &zones[i];
+                    if z.min[0] <= x0 && z.max[0] >= x1 && z.min[1] <= y0 && z.max[1] >= y1 {
+                        ZoneHint::Zone(i as u32)
+                    } else {
+                        ZoneHint::From(i as u32)
+                    }
+                }
+            });
+        }
+    }
+    out
 }
 
 impl Grid {
@@ -237,6 +315,7 @@ pub struct Scratch {
     pub lamp_memo: LampMemo,
     pub floor_cache: FloorCache,
     pub wall_cache: WallCache,
+    pub texture: TextureMemo,
 }
 
 impl Scratch {
@@ -355,7 +434,9 @@ impl Scene {
         let default_floor = zones.first().map_or(0, |z| z.floor);
         let default_ceiling = zones.first().map_or(0, |z| z.ceiling);
         let boxes = prim_boxes(&walls, &parts);
-        let grid = build_grid(&boxes, &lamps);
+        let mut grid = build_grid(&boxes, &lamps);
+        grid.zones = zone_hints(&grid, &zones);
+        grid.panels = panel_lists(&grid, &lamps);
         let lamp_index = LampIndex::build(&lamps, &boxes);
         let glints = Glints::new(&materials, &lamps);
         Ok(Self {
@@ -382,7 +463,24 @@ impl Scene {
 
     /// Floor and ceiling materials at (x, y).
     pub fn zone_materials(&self, x: f64, y: f64) -> (u32, u32) {
-        self.zones
+        self.zone_materials_in(self.grid.cell_of(x, y), x, y)
+    }
+
+    /// [`Scene::zone_materials`] for a point in grid cell `cell` (`grid.cell_of(x, y)`).
+    pub fn zone_materials_in(&self, cell: Option<usize>, x: f64, y: f64) -> (u32, u32) {
+        let hint = cell.and_then(|c| self.grid.zones.get(c).copied());
+        let start = match hint {
+            Some(ZoneHint::Default) => return (self.default_floor, self.default_ceiling),
+            Some(ZoneHint::Zone(i)) => {
+                if let Some(z) = self.zones.get(i as usize) {
+                    return (z.floor, z.ceiling);
+                }
+                0
+            }
+            Some(ZoneHint::From(i)) => i as usize,
+            None => 0,
+        };
+        self.zones[start.min(self.zones.len())..]
             .iter()
             .find(|z| x >= z.min[0] && x <= z.max[0] && y >= z.min[1] && y <= z.max[1])
             .map_or((self.default_floor, self.default_ceiling), |z| {
@@ -764,5 +862,16 @@ fn build_grid(boxes: &[(Prim, [f64; 4])], lamps: &[LampR]) -> Grid {
         ny,
         prims,
         lamps: lamp_cells,
+        zones: Vec::new(),
+        panels: Vec::new(),
+        corners: (0..nx * ny)
+            .map(|c| {
+                let (cx, cy) = (c % nx, c / nx);
+                [
+                    origin[0] + cx as f64 * CELL_M,
+                    origin[1] + cy as f64 * CELL_M,
+                ]
+            })
+            .collect(),
     }
 }
