@@ -9,6 +9,7 @@ use super::floor_light::shade_from_lattice;
 use super::lattice::Lookup;
 use super::lighting::{Direct, Lighting, Lights, Shade, SurfacePoint, finish, shade};
 use super::scene::{Hit2, LAMP_PANEL_M, Prim, Scene, Scratch, WallSurface};
+use super::shadow_truth::keep_visible_shadows;
 use super::wall_cache::WallCache;
 use crate::geometry::{CameraIntrinsics, Pose3};
 
@@ -124,6 +125,7 @@ pub fn render(
         shadow: vec![0; w * h],
         highlight: vec![0; w * h],
     };
+    let mut irradiance = vec![0f32; w * h];
     let lights = Lights::from(lighting);
     scratch.lamp_memo.begin_frame();
     let mut caches = Caches {
@@ -190,11 +192,13 @@ pub fn render(
                 view.rgb[idx * 3 + ch] = to_byte(shade_out.rgb[ch]);
             }
             view.shadow[idx] = if shade_out.shadow { 255 } else { 0 };
+            irradiance[idx] = shade_out.irradiance;
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
     scratch.floor_cache = caches.floor;
     scratch.wall_cache = caches.walls;
+    keep_visible_shadows(&mut view.shadow, &irradiance, w, h);
     view
 }
 
@@ -225,6 +229,7 @@ fn shade_surface(
         rgb,
         shadow: false,
         highlight: false,
+        irradiance: 0.0,
     };
     let mut lattice = Lookup::NONE;
     let mut ambient_only = false;

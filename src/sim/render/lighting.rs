@@ -13,6 +13,12 @@
 //! occluders). So the mask is "light that the room's own layout lets in, taken away by
 //! something standing in its way" — the dark patch beside a lit patch that the §3 filter hunts.
 //!
+//! The mask is then reduced to the shadows one can see (`shadow_truth`): a connected patch of
+//! such pixels stays only where its received light is at most [`VISIBLE_CONTRAST`] of the light
+//! on the unshadowed surfaces right around it in the image. A patch whose surroundings miss the
+//! same light (a sun shadow falling where the window would not have let the sun in anyway, next
+//! to floor that is not sunlit either) looks exactly like them and is no shadow to anybody.
+//!
 //! **Highlight mask.** A pixel is in the highlight mask when the specular (Blinn-Phong) term it
 //! receives, added to all three channels on a 0–1 scale in its light's tint, is at least
 //! [`HIGHLIGHT_THRESHOLD`] (51 of 255 grey levels) in its weakest channel: a shift towards
@@ -26,6 +32,9 @@ use serde::{Deserialize, Serialize};
 
 /// Fraction of the would-be direct light that must be blocked for the shadow mask.
 pub const SHADOW_FRACTION: f64 = 0.3;
+/// Largest ratio of a shadow patch's mean received irradiance to that of the unshadowed ring
+/// around it for the patch to count as a visible shadow.
+pub const VISIBLE_CONTRAST: f64 = 0.8;
 /// Specular term (0–1 scale, per channel) from which a pixel is in the highlight mask.
 pub const HIGHLIGHT_THRESHOLD: f32 = 0.2;
 /// Irradiance of the sun on a surface facing it, in ambient units.
@@ -125,6 +134,8 @@ pub struct Shade {
     pub rgb: [f32; 3],
     pub shadow: bool,
     pub highlight: bool,
+    /// Received irradiance (ambient + lamps + sun, ambient units); 0 for emissive surfaces.
+    pub irradiance: f32,
 }
 
 /// Whether the path from a point to a light is open, and what blocks it.
@@ -505,6 +516,7 @@ pub fn finish(scene: &Scene, albedo: [f32; 3], direct: Direct, spec: [f64; 2]) -
         rgb: [rgb[0] + gloss[0], rgb[1] + gloss[1], rgb[2] + gloss[2]],
         shadow,
         highlight: gloss[0].min(gloss[1]).min(gloss[2]) >= HIGHLIGHT_THRESHOLD,
+        irradiance: received as f32,
     }
 }
 

@@ -12,9 +12,10 @@ pub mod lighting;
 mod num;
 pub mod scene;
 pub mod shadow_memo;
+pub mod shadow_truth;
 pub mod texture;
 pub mod wall_cache;
 
 pub use camera::{View, render};
-pub use lighting::{HIGHLIGHT_THRESHOLD, Lighting, SHADOW_FRACTION, SunPosition};
+pub use lighting::{HIGHLIGHT_THRESHOLD, Lighting, SHADOW_FRACTION, SunPosition, VISIBLE_CONTRAST};
 pub use scene::{Scene, Scratch};
