@@ -49,8 +49,8 @@ fn overlay(img: &RgbImage, mask: &[u8], colour: [u8; 3]) -> RgbImage {
     let mut out = img.clone();
     for (p, &m) in out.pixels_mut().zip(mask) {
         if m != 0 {
-            for c in 0..3 {
-                p.0[c] = ((u16::from(p.0[c]) + 2 * u16::from(colour[c])) / 3) as u8;
+            for (v, &c) in p.0.iter_mut().zip(&colour) {
+                *v = ((u16::from(*v) + 2 * u16::from(c)) / 3) as u8;
             }
         }
     }

@@ -141,9 +141,9 @@ mod tests {
             .map(|p| u8::from(square(p % 20, p / 20) || right(p % 20, p / 20)))
             .collect();
         keep_visible_shadows(&mut m, &e, 20, 10);
-        for p in 0..200 {
+        for (p, &bit) in m.iter().enumerate() {
             let (u, v) = (p % 20, p / 20);
-            assert_eq!(m[p] != 0, right(u, v), "pixel {u},{v}");
+            assert_eq!(bit != 0, right(u, v), "pixel {u},{v}");
         }
     }
 
