@@ -323,17 +323,22 @@ mod tests {
         assert!((p[2] - 2.0).abs() < 1e-12);
     }
 
+    /// The virtual scan of a level camera at the origin with the default configuration.
+    fn level_scan(depth: &DepthImage, intr: &CameraIntrinsics) -> VirtualScan {
+        virtual_scan(
+            depth,
+            intr,
+            &CameraExtrinsics::default(),
+            &VirtualScanConfig::default(),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn all_zero_depth_gives_no_returns() {
         let intr = CameraIntrinsics::kinect_640x480();
         let depth = DepthImage::new(640, 480, vec![0; 640 * 480], SCALE).unwrap();
-        let vs = virtual_scan(
-            &depth,
-            &intr,
-            &CameraExtrinsics::default(),
-            &VirtualScanConfig::default(),
-        )
-        .unwrap();
+        let vs = level_scan(&depth, &intr);
         assert_eq!(vs.scan.len(), 126);
         assert!(vs.scan.ranges_m.iter().all(|r| r.is_none()));
         assert!(vs.clear_range_m.iter().all(|r| r.is_none()));
@@ -346,13 +351,7 @@ mod tests {
         let intr = CameraIntrinsics::kinect_640x480();
         let d = 2.5;
         let depth = wall_image(&intr, 0.5, d, 1.0);
-        let vs = virtual_scan(
-            &depth,
-            &intr,
-            &CameraExtrinsics::default(),
-            &VirtualScanConfig::default(),
-        )
-        .unwrap();
+        let vs = level_scan(&depth, &intr);
         let mut checked = 0;
         for (i, r) in vs.scan.ranges_m.iter().enumerate() {
             let phi = vs.scan.bearing(i);
@@ -388,13 +387,7 @@ mod tests {
             let g = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
             *raw = ((z + 1.5e-3 * z * z * g) * f64::from(SCALE)).round() as u16;
         }
-        let vs = virtual_scan(
-            &depth,
-            &intr,
-            &CameraExtrinsics::default(),
-            &VirtualScanConfig::default(),
-        )
-        .unwrap();
+        let vs = level_scan(&depth, &intr);
         let mut errors = Vec::new();
         for (i, r) in vs.scan.ranges_m.iter().enumerate() {
             let r = r.unwrap_or_else(|| panic!("bin {i} has no return"));

@@ -776,17 +776,16 @@ impl Session {
             .mcl
             .field_radius_m
             .min(max_range + self.config.mcl.d_max_m + 1.0);
-        let prior = predicted;
         let stale = self.field.is_stale(
-            prior.x,
-            prior.y,
+            predicted.x,
+            predicted.y,
             radius,
             self.config.mcl.field_every_frames,
             FIELD_MAX_FLIPS,
         );
         if stale && !beams.is_empty() {
             self.field
-                .rebuild(&self.grid, prior.x, prior.y, radius, model);
+                .rebuild(&self.grid, predicted.x, predicted.y, radius, model);
         } else {
             self.field.age();
         }
@@ -851,7 +850,8 @@ impl Session {
         let mut elsewhere = None;
         if self.config.stages.kidnap_recovery && !self.kidnapped {
             let known = self.grid.known_fraction(beams.endpoints_at(&self.pose));
-            let mut judged = best_score.filter(|_| known >= self.config.kidnap.min_known_fraction);
+            let in_mapped_space = known >= self.config.kidnap.min_known_fraction;
+            let mut judged = best_score.filter(|_| in_mapped_space);
             if judged.is_some_and(|s| s < self.config.kidnap.gamma) && self.field.age_frames() > 0 {
                 // The field may predate the walls the last frames mapped: judge on a fresh one.
                 let field = self
@@ -868,9 +868,7 @@ impl Session {
                 // Doubt needs evidence: beams contradicting mapped space, not beams that end in
                 // space never seen (a new room that looks like an old one).
                 let current = match_score.or(best_score);
-                if known >= self.config.kidnap.min_known_fraction
-                    && current.is_some_and(|c| c < self.config.kidnap.doubt_score)
-                {
+                if in_mapped_space && current.is_some_and(|c| c < self.config.kidnap.doubt_score) {
                     signature = self.signature(&frame);
                     elsewhere = self.place_elsewhere(m, signature.as_ref(), current);
                 }
