@@ -2,11 +2,14 @@
 //! detected changes, all compared in the truth's frame after one SE(3) alignment. The alignment
 //! and the ATE use the frames the engine vouched for (not flagged kidnapped): a pose the engine
 //! itself calls lost says nothing about its map frame, and tens of metres off it would tilt the
-//! alignment of every other frame.
+//! alignment of every other frame. Kidnap recovery and change positions are judged after a
+//! trimmed re-alignment that also leaves out frames the engine wrongly vouched for (a carry it
+//! has not noticed yet), so that one undetected carry cannot hide every other recovery.
 
 use super::{
     Alignment, AssociationOptions, ChangeScore, EngineFrame, EvalError, KidnapCriteria,
-    KidnapScore, Matched, PlanarPoint, Relation, Trajectory, associate, ate_matched, score_changes,
+    KidnapScore, Matched, PlanarPoint, Relation, Similarity, TimedPose, Trajectory, associate,
+    ate_matched, fit, score_changes,
 };
 use crate::geometry::{Pose2, Pose3};
 use std::collections::BTreeMap;
@@ -46,6 +49,49 @@ fn planar(p: &Pose3) -> Pose2 {
     Pose2::new(t.x, t.y, yaw)
 }
 
+/// Pairs farther apart than this after alignment are left out of the trimmed re-alignment.
+const TRIM_M: f64 = 1.0;
+
+/// Re-fits the alignment on the nearer half of the pairs (or all within `TRIM_M`, if more),
+/// then on the pairs within `TRIM_M` of the truth while at least half of them are.
+fn trimmed_alignment(vouched: &Matched, plain: Similarity) -> Result<Similarity, EvalError> {
+    let errors = |t: &Similarity| -> Vec<f64> {
+        vouched
+            .gt
+            .iter()
+            .zip(&vouched.est)
+            .map(|(g, e)| (t.apply(e).pose.translation.vector - g.pose.translation.vector).norm())
+            .collect()
+    };
+    let refit = |errors: &[f64], limit: f64| {
+        let (gt, est): (Vec<TimedPose>, Vec<TimedPose>) = vouched
+            .gt
+            .iter()
+            .zip(&vouched.est)
+            .zip(errors)
+            .filter(|&(_, &d)| d <= limit)
+            .map(|((g, e), _)| (*g, *e))
+            .unzip();
+        fit(Alignment::Se3, &gt, &est)
+    };
+    let first = errors(&plain);
+    let mut sorted = first.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    if sorted.len() < 6 || median <= 0.0 {
+        return Ok(plain);
+    }
+    let mut transform = refit(&first, median.max(TRIM_M))?;
+    for _ in 0..3 {
+        let e = errors(&transform);
+        if 2 * e.iter().filter(|&&d| d <= TRIM_M).count() < e.len() {
+            break;
+        }
+        transform = refit(&e, TRIM_M)?;
+    }
+    Ok(transform)
+}
+
 /// Scores `run` against `truth` with the kidnap `criteria` and the §14.5 0.3 m change radius.
 pub fn score_scenario(
     run: &ScenarioRun<'_>,
@@ -77,15 +123,13 @@ pub fn score_scenario(
             m.est.push(*e);
             m
         });
-    let a = ate_matched(
-        if vouched.len() >= 3 {
-            vouched
-        } else {
-            matched.clone()
-        },
-        Alignment::Se3,
-        Relation::Translation,
-    )?;
+    let vouched = if vouched.len() >= 3 {
+        vouched
+    } else {
+        matched.clone()
+    };
+    let a = ate_matched(vouched.clone(), Alignment::Se3, Relation::Translation)?;
+    let t = trimmed_alignment(&vouched, a.transform)?;
     let by_stamp: BTreeMap<u64, (Pose2, Pose2)> = matched
         .gt
         .iter()
@@ -93,7 +137,7 @@ pub fn score_scenario(
         .map(|(g, e)| {
             (
                 e.stamp.to_bits(),
-                (planar(&g.pose), planar(&a.transform.apply(e).pose)),
+                (planar(&g.pose), planar(&t.apply(e).pose)),
             )
         })
         .collect();
@@ -109,7 +153,6 @@ pub fn score_scenario(
         });
     }
     let kidnaps = super::score_kidnaps(truth.kidnap_frames, &gt, &engine, criteria)?;
-    let t = &a.transform;
     let detected: Vec<PlanarPoint> = run
         .detected_changes
         .iter()
@@ -170,5 +213,56 @@ mod tests {
         assert!(s.ate_rmse_m < 1e-9, "ATE {}", s.ate_rmse_m);
         assert_eq!(s.kidnaps.detected_in_time, 1);
         assert_eq!(s.kidnaps.outcomes[0].recover_delay_frames, Some(3));
+    }
+
+    #[test]
+    fn a_carry_noticed_late_does_not_hide_the_other_recoveries() {
+        // Frames 10..13 flagged; 30..45 vouched for but 15 m off (a carry noticed late).
+        let truth: Vec<(f64, Pose2)> = (0..60)
+            .map(|i| {
+                (
+                    f64::from(i),
+                    Pose2::new(f64::from(i % 20), f64::from(i / 20), 0.0),
+                )
+            })
+            .collect();
+        let off = |i: usize| match i {
+            10..13 => 30.0,
+            30..45 => 15.0,
+            _ => 0.0,
+        };
+        let estimate: Vec<(f64, Pose2)> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, p))| (t, Pose2::new(p.x + off(i), p.y, 0.0)))
+            .collect();
+        let frames: Vec<(f64, bool)> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, _))| (t, (10..13).contains(&i)))
+            .collect();
+        let s = score_scenario(
+            &ScenarioRun {
+                base_truth: &Trajectory::from_planar(truth),
+                base_estimate: &Trajectory::from_planar(estimate),
+                frames: &frames,
+                detected_changes: &[],
+            },
+            &ScenarioTruthPoints {
+                kidnap_frames: &[10, 30],
+                changed_objects: &[],
+            },
+            &KidnapCriteria::default(),
+        )
+        .unwrap();
+        // The plain ATE keeps every vouched frame, the late one included.
+        assert!(s.ate_rmse_m > 5.0, "ATE {}", s.ate_rmse_m);
+        let delays: Vec<_> = s
+            .kidnaps
+            .outcomes
+            .iter()
+            .map(|o| o.recover_delay_frames)
+            .collect();
+        assert_eq!(delays, vec![Some(3), Some(15)]);
     }
 }

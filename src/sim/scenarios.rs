@@ -438,38 +438,43 @@ fn add_kidnaps(p: &mut Plan, route: &Route, opts: &SimOptions, k: usize, rng: &m
     for j in 0..k {
         let lo = ((j as f64 + 0.3) / k as f64 * n as f64) as usize;
         let hi = ((j as f64 + 0.7) / k as f64 * n as f64) as usize;
-        let f = rng
-            .random_range(lo.max(1)..hi.max(lo.max(1) + 1))
-            .min(n - 1);
-        if p.kidnap_frames.last().is_some_and(|&last| f <= last) {
-            continue;
-        }
-        let before_t = p.route_t[f - 1];
-        let before = route.pose_at(before_t);
+        let lo = lo.max(1).min(n - 1);
+        let hi = hi.clamp(lo + 1, n);
         // Carried back to a place already visited (so a map can know it) when one lies over
-        // 6 m away; otherwise ahead along the route.
-        let far = |jump: f64| {
+        // 6 m away: the first frame of the window, from a random one on, that has such a place.
+        let far = |f: usize, jump: f64| {
+            let before_t = p.route_t[f - 1];
             route
                 .pose_at(before_t + jump + 1.0 / opts.rate_hz)
-                .distance(&before)
+                .distance(&route.pose_at(before_t))
                 > 6.0
         };
-        let mut jump = 0.0;
-        let mut found = false;
-        for _ in 0..32 {
-            jump = -rng.random_range(0.25..0.75) * before_t;
-            if far(jump) {
-                found = true;
+        let start = rng.random_range(lo..hi);
+        let mut chosen = None;
+        for f in (start..hi).chain(lo..start) {
+            if p.kidnap_frames.last().is_some_and(|&last| f <= last) {
+                continue;
+            }
+            let before_t = p.route_t[f - 1];
+            if let Some(jump) = (0..32)
+                .map(|_| -rng.random_range(0.25..0.75) * before_t)
+                .find(|&jump| far(f, jump))
+            {
+                chosen = Some((f, jump));
                 break;
             }
         }
-        for _ in 0..32 {
-            if found {
-                break;
-            }
-            jump = rng.random_range(0.25..0.75) * dur;
-            found = far(jump);
+        // Otherwise (early in a short run) ahead along the route, into space not yet mapped.
+        if chosen.is_none() && p.kidnap_frames.last().is_none_or(|&last| start > last) {
+            chosen = (0..32)
+                .map(|_| rng.random_range(0.25..0.75) * dur)
+                .find(|&jump| far(start, jump))
+                .map(|jump| (start, jump));
         }
+        let Some((f, jump)) = chosen else {
+            continue;
+        };
+        let before = route.pose_at(p.route_t[f - 1]);
         for t in &mut p.route_t[f..] {
             *t += jump;
         }
