@@ -125,6 +125,11 @@ pub struct KidnapConfig {
     /// After a relocalisation the map and keyframes wait until the robot has moved this far
     /// (m) without doubt, so that a wrong place (one of two identical rooms) is caught first.
     pub probation_m: f64,
+    /// A bad-fit kidnap that no search has confirmed once the robot has driven this far (m, by
+    /// odometry) is taken for a false alarm (clutter, people, a poorly mapped spot): tracking
+    /// resumes from the dead-reckoned pose instead of staying lost until a known place shows
+    /// up. 0 keeps it kidnapped.
+    pub resume_after_m: f64,
 }
 
 impl Default for KidnapConfig {
@@ -139,6 +144,7 @@ impl Default for KidnapConfig {
             elsewhere_min_score: 0.9,
             elsewhere_frames: 3,
             probation_m: 4.0,
+            resume_after_m: 10.0,
         }
     }
 }
@@ -192,6 +198,13 @@ pub struct RefineConfig {
     /// Mahalanobis distance under the predicted cloud's covariance (χ²₃ 99 % = 11.34): a jump
     /// odometry cannot explain is a wrong match (a narrow view turning into new space).
     pub max_step_chi2: f64,
+    /// On a bad fit (below `kidnap.gamma`) the local submap is searched over every heading and
+    /// this far around the prediction, for a turn or slip odometry missed (a lost message, a
+    /// bump); 0 turns the search off.
+    pub recover_window_xy_m: f64,
+    /// The least of the scan such a wide match must explain to be taken (and 0.2 more than
+    /// the gated match did).
+    pub recover_min_score: f64,
 }
 
 impl Default for RefineConfig {
@@ -202,6 +215,8 @@ impl Default for RefineConfig {
             window_theta_rad: 15f64.to_radians(),
             min_score: 0.4,
             max_step_chi2: 11.34,
+            recover_window_xy_m: 1.0,
+            recover_min_score: 0.8,
         }
     }
 }
@@ -431,6 +446,12 @@ impl SessionConfig {
         if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {
             return Err(bad("kidnap.probation_m", "must be a non-negative distance"));
         }
+        if !(k.resume_after_m.is_finite() && k.resume_after_m >= 0.0) {
+            return Err(bad(
+                "kidnap.resume_after_m",
+                "must be a non-negative distance",
+            ));
+        }
         if k.bad_frames == 0 || k.lost_frames == 0 || k.elsewhere_frames == 0 {
             return Err(bad("kidnap.bad_frames", "frame counts must be at least 1"));
         }
@@ -454,6 +475,8 @@ impl SessionConfig {
             return Err(bad("refine.submap_keyframes", "must be at least 1"));
         }
         non_negative("refine.window_xy_m", r.window_xy_m)?;
+        non_negative("refine.recover_window_xy_m", r.recover_window_xy_m)?;
+        probability("refine.recover_min_score", r.recover_min_score)?;
         if !(r.window_theta_rad.is_finite()
             && (0.0..=std::f64::consts::PI).contains(&r.window_theta_rad))
         {

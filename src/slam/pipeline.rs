@@ -65,6 +65,12 @@ pub enum Event {
         map_id: Option<String>,
         pose: Pose2,
     },
+    /// A bad-fit kidnap that no place confirmed within `kidnap.resume_after_m` of driving: taken
+    /// for a false alarm, tracking goes on from the dead-reckoned `pose`.
+    TrackingResumed {
+        stamp: f64,
+        pose: Pose2,
+    },
     LoopClosed {
         stamp: f64,
         from_keyframe: usize,
@@ -206,6 +212,8 @@ pub struct Session {
     client_kidnap_flag: bool,
     /// Distance still to go after a relocalisation before the map learns again.
     probation_left_m: f64,
+    /// Distance driven since a bad-fit kidnap that no place has confirmed yet.
+    unconfirmed_m: Option<f64>,
     keyframes: Vec<Keyframe>,
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
@@ -292,6 +300,7 @@ impl Session {
             kidnapped: false,
             client_kidnap_flag: false,
             probation_left_m: 0.0,
+            unconfirmed_m: None,
             keyframes: Vec::new(),
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
@@ -592,12 +601,34 @@ impl Session {
         self.field.invalidate();
         self.kidnapped = false;
         self.kidnap.reset();
+        self.unconfirmed_m = None;
         self.probation_left_m = self.config.kidnap.probation_m;
         Event::Relocalised {
             stamp,
             map_id: self.adopted.clone(),
             pose: r.pose,
         }
+    }
+
+    /// Counts the distance driven since an unconfirmed bad-fit kidnap; past
+    /// `kidnap.resume_after_m` the kidnap is dropped and the map learns again from the
+    /// dead-reckoned pose (after the probation distance), linked to the last keyframe.
+    fn resume_unconfirmed(&mut self, delta: Option<&Pose2>, stamp: f64) -> Option<Event> {
+        let driven = self.unconfirmed_m.as_mut()?;
+        *driven += delta.map_or(0.0, |d| d.x.hypot(d.y));
+        if *driven < self.config.kidnap.resume_after_m {
+            return None;
+        }
+        self.unconfirmed_m = None;
+        self.kidnapped = false;
+        self.kidnap.reset();
+        self.link_from = self.keyframes.len().checked_sub(1);
+        self.local_map.invalidate();
+        self.probation_left_m = self.config.kidnap.probation_m;
+        Some(Event::TrackingResumed {
+            stamp,
+            pose: self.pose,
+        })
     }
 
     /// Moves the session into stored map `index`: its keyframes come first, the session's own
@@ -841,6 +872,35 @@ impl Session {
                     best_score = Some(b.max(at_match));
                 }
             }
+            // A bad fit the gated search could not mend: odometry may have missed a turn or a
+            // slip. Wider and wider headings are searched (the smallest turn that explains the
+            // scan wins: a rectangular room looks the same turned half round), and a match is
+            // taken only where it explains the scan clearly.
+            let gamma = self.config.kidnap.gamma;
+            let wide = (r.recover_window_xy_m > 0.0 && best_score.is_some_and(|s| s < gamma))
+                .then(|| {
+                    [45f64, 90.0, 180.0].into_iter().find_map(|deg| {
+                        let window = SearchWindow::new(r.recover_window_xy_m, deg.to_radians());
+                        self.local_map
+                            .register(&query, &predicted, &window)
+                            .filter(|m| {
+                                m.score >= r.recover_min_score
+                                    && m.score >= match_score.unwrap_or(0.0) + 0.2
+                            })
+                    })
+                })
+                .flatten();
+            if let Some(m) = wide
+                && let Some(field) = self.field.field()
+            {
+                let at_match = mean_log_score(field, &beams, &m.pose).exp();
+                if at_match >= gamma {
+                    filter.shift(&estimate, &m.pose);
+                    estimate = m.pose;
+                    best_score = Some(at_match);
+                    match_score = Some(m.score);
+                }
+            }
         }
         self.pose = estimate;
         timer.lap("refine");
@@ -885,6 +945,9 @@ impl Session {
         if let Some(cause) = kidnap_now {
             self.kidnapped = true;
             self.link_from = None;
+            self.unconfirmed_m = (cause == KidnapCause::BadFit
+                && self.config.kidnap.resume_after_m > 0.0)
+                .then_some(0.0);
             events.push(Event::KidnapDetected { stamp, cause });
         }
         timer.lap("kidnap");
@@ -911,6 +974,12 @@ impl Session {
                 events.push(self.apply_relocalisation(r, stamp));
                 relocalised = true;
             }
+        }
+        if self.kidnapped
+            && !relocalised
+            && let Some(e) = self.resume_unconfirmed(delta.as_ref(), stamp)
+        {
+            events.push(e);
         }
         timer.lap("relocalise");
 
@@ -1061,22 +1130,27 @@ mod tests {
 
     /// A scan inside the box [-4, 6] × [-2, 3] from base pose `p`.
     fn room_scan(p: &Pose2) -> Scan {
+        box_scan(p, [-4.0, 6.0, -2.0, 3.0])
+    }
+
+    /// A scan inside the box [x0, x1] × [y0, y1] from base pose `p`.
+    fn box_scan(p: &Pose2, [x0, x1, y0, y1]: [f64; 4]) -> Scan {
         let ranges: Vec<f32> = (0..360)
             .map(|i| {
                 let b =
                     p.theta - std::f64::consts::PI + std::f64::consts::TAU * f64::from(i) / 360.0;
                 let (s, c) = b.sin_cos();
                 let tx = if c > 1e-9 {
-                    (6.0 - p.x) / c
+                    (x1 - p.x) / c
                 } else if c < -1e-9 {
-                    (-4.0 - p.x) / c
+                    (x0 - p.x) / c
                 } else {
                     f64::INFINITY
                 };
                 let ty = if s > 1e-9 {
-                    (3.0 - p.y) / s
+                    (y1 - p.y) / s
                 } else if s < -1e-9 {
-                    (-2.0 - p.y) / s
+                    (y0 - p.y) / s
                 } else {
                     f64::INFINITY
                 };
@@ -1163,5 +1237,91 @@ mod tests {
         let mut c = lidar_config();
         c.mcl.particles = 0;
         assert!(matches!(Session::new(c), Err(SlamError::Config(_))));
+    }
+
+    #[test]
+    fn a_turn_odometry_missed_is_found_at_once() {
+        // On frame 20 the robot turns 80° while its odometry reports nothing (a lost message).
+        let mut s = Session::new(lidar_config()).unwrap();
+        let (mut odo, mut truth) = (Pose2::identity(), Pose2::identity());
+        let step = Pose2::new(0.05, 0.0, 0.0);
+        for k in 0..30 {
+            if k == 20 {
+                truth = truth.compose(&Pose2::new(0.0, 0.0, 80f64.to_radians()));
+            }
+            let r = s.process(frame(f64::from(k) * 0.5, &truth, &odo)).unwrap();
+            assert!(r.events.is_empty(), "frame {k}: {:?}", r.events);
+            let d = truth.between(&r.pose);
+            assert!(
+                d.theta.abs() < 2f64.to_radians() && d.x.hypot(d.y) < 0.05,
+                "frame {k}: {:?} vs {truth:?}",
+                r.pose
+            );
+            truth = truth.compose(&step);
+            odo = odo.compose(&step);
+        }
+    }
+
+    #[test]
+    fn a_bad_fit_kidnap_nothing_confirms_resumes_tracking_after_the_set_distance() {
+        let run = |resume_after_m: f64| {
+            let mut c = lidar_config();
+            c.kidnap.resume_after_m = resume_after_m;
+            let mut s = Session::new(c).unwrap();
+            let (mut odo, mut truth) = (Pose2::identity(), Pose2::identity());
+            let mut events = Vec::new();
+            for k in 0..40 {
+                // From frame 10 on, scans of a 2 m box around the robot: no place in the map
+                // explains them.
+                let scan = if k < 10 {
+                    room_scan(&truth)
+                } else {
+                    box_scan(&truth, [truth.x - 1.0, truth.x + 1.0, -1.0, 1.0])
+                };
+                let r = s
+                    .process(Frame {
+                        scan: Some(scan),
+                        ..frame(f64::from(k), &truth, &odo)
+                    })
+                    .unwrap();
+                events.extend(r.events.into_iter().map(|e| (k, e)));
+                let step = Pose2::new(if k < 10 { 0.1 } else { 0.5 }, 0.0, 0.0);
+                truth = truth.compose(&step);
+                odo = odo.compose(&step);
+            }
+            (events, s.status())
+        };
+        let (events, status) = run(10.0);
+        let kidnap = events
+            .iter()
+            .find(|(_, e)| {
+                matches!(
+                    e,
+                    Event::KidnapDetected {
+                        cause: KidnapCause::BadFit,
+                        ..
+                    }
+                )
+            })
+            .map(|(k, _)| *k)
+            .expect("a bad-fit kidnap");
+        let resumed = events
+            .iter()
+            .find(|(_, e)| matches!(e, Event::TrackingResumed { .. }))
+            .map(|(k, _)| *k)
+            .expect("tracking resumed");
+        // 10 m at 0.5 m per frame: 20 frames after the kidnap.
+        assert!(
+            (19..=21).contains(&(resumed - kidnap)),
+            "{kidnap} {resumed}"
+        );
+        assert_ne!(status, TrackingStatus::Kidnapped);
+        let (events, status) = run(0.0);
+        assert!(
+            !events
+                .iter()
+                .any(|(_, e)| matches!(e, Event::TrackingResumed { .. }))
+        );
+        assert_eq!(status, TrackingStatus::Kidnapped);
     }
 }
