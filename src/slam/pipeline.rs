@@ -194,6 +194,9 @@ impl Timer {
 /// Occupied cells that may appear or vanish before the likelihood field is rebuilt early (it
 /// sees nothing else of the grid; free space and unknown cells do not count).
 const FIELD_MAX_FLIPS: usize = 100;
+/// The narrowest view the wide heading search runs on: a depth camera's 57° of plain wall
+/// matches at many headings.
+const MIN_RECOVER_FOV_RAD: f64 = 2.0 * std::f64::consts::FRAC_PI_3;
 
 /// One robot run: the engine's whole state.
 pub struct Session {
@@ -877,19 +880,21 @@ impl Session {
             // scan wins: a rectangular room looks the same turned half round), and a match is
             // taken only where it explains the scan clearly.
             let gamma = self.config.kidnap.gamma;
-            let wide = (r.recover_window_xy_m > 0.0 && best_score.is_some_and(|s| s < gamma))
-                .then(|| {
-                    [45f64, 90.0, 180.0].into_iter().find_map(|deg| {
-                        let window = SearchWindow::new(r.recover_window_xy_m, deg.to_radians());
-                        self.local_map
-                            .register(&query, &predicted, &window)
-                            .filter(|m| {
-                                m.score >= r.recover_min_score
-                                    && m.score >= match_score.unwrap_or(0.0) + 0.2
-                            })
+            let wide_view = m.scan.angle_max_rad() - m.scan.angle_min_rad >= MIN_RECOVER_FOV_RAD;
+            let wide =
+                (r.recover_window_xy_m > 0.0 && wide_view && best_score.is_some_and(|s| s < gamma))
+                    .then(|| {
+                        [45f64, 90.0, 180.0].into_iter().find_map(|deg| {
+                            let window = SearchWindow::new(r.recover_window_xy_m, deg.to_radians());
+                            self.local_map
+                                .register(&query, &predicted, &window)
+                                .filter(|m| {
+                                    m.score >= r.recover_min_score
+                                        && m.score >= match_score.unwrap_or(0.0) + 0.2
+                                })
+                        })
                     })
-                })
-                .flatten();
+                    .flatten();
             if let Some(m) = wide
                 && let Some(field) = self.field.field()
             {
