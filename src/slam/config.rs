@@ -192,6 +192,11 @@ pub struct RefineConfig {
     /// Mahalanobis distance under the predicted cloud's covariance (χ²₃ 99 % = 11.34): a jump
     /// odometry cannot explain is a wrong match (a narrow view turning into new space).
     pub max_step_chi2: f64,
+    /// A virtual-scan match that moves the scan's points more than the agreement tolerance must
+    /// explain this much more of the scan than the unmoved estimate does (RGB-D static route:
+    /// the matcher slid 0.3–0.4 m along classroom walls and desks at equal score). A lidar's
+    /// full view pins every direction; gating it too cost intel 0.078 → 0.153 m.
+    pub depth_min_gain: f64,
 }
 
 impl Default for RefineConfig {
@@ -202,6 +207,7 @@ impl Default for RefineConfig {
             window_theta_rad: 15f64.to_radians(),
             min_score: 0.4,
             max_step_chi2: 11.34,
+            depth_min_gain: 0.1,
         }
     }
 }
@@ -460,6 +466,9 @@ impl SessionConfig {
             return Err(bad("refine.window_theta_rad", "must lie in [0, π]"));
         }
         probability("refine.min_score", r.min_score)?;
+        if !(r.depth_min_gain.is_finite() && (0.0..1.0).contains(&r.depth_min_gain)) {
+            return Err(bad("refine.depth_min_gain", "must lie in [0, 1)"));
+        }
         let kf = &self.keyframes;
         positive("keyframes.min_translation_m", kf.min_translation_m)?;
         positive("keyframes.min_rotation_rad", kf.min_rotation_rad)?;

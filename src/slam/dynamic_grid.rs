@@ -212,18 +212,23 @@ impl DynamicGrid {
             .is_some_and(|ch| ch.cells[i].t_last >= 0.0)
     }
 
+    /// Whether the point falls on an observed cell or next to an occupied one (see
+    /// `known_fraction`).
+    pub fn is_known(&self, x: f64, y: f64) -> bool {
+        let c = self.cell_of(x, y);
+        let near_wall = (-1..=1)
+            .any(|dy| (-1..=1).any(|dx| self.state((c.0 + dx, c.1 + dy)) == CellState::Occupied));
+        near_wall || self.observed(c)
+    }
+
     /// Fraction of the points that fall on an observed cell or next to an occupied one: a scan
     /// that reaches beyond the map, or hits a wall just past the free space seen so far, says
     /// nothing about whether the pose is right.
     pub fn known_fraction(&self, points: impl Iterator<Item = (f64, f64)>) -> f64 {
         let (mut known, mut total) = (0usize, 0usize);
         for (x, y) in points {
-            let c = self.cell_of(x, y);
             total += 1;
-            let near_wall = (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| self.state((c.0 + dx, c.1 + dy)) == CellState::Occupied)
-            });
-            if near_wall || self.observed(c) {
+            if self.is_known(x, y) {
                 known += 1;
             }
         }

@@ -82,6 +82,11 @@ impl LocalMap {
         self.built_for = Some((newest, self.focus));
     }
 
+    /// The fraction of the query (base-frame points) that agrees with the submap at `pose`.
+    pub fn score(&self, query: &[[f64; 2]], pose: &Pose2) -> Option<f64> {
+        Some(self.reference.as_ref()?.score(query, pose))
+    }
+
     /// Registers the query (base-frame points) around `guess`.
     pub fn register(
         &self,

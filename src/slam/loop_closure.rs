@@ -318,8 +318,10 @@ impl LoopCloser {
             else {
                 continue;
             };
-            // The correction must be one the drift since keyframe j can explain.
-            let plausible = m.pose.distance(&newest.pose) < self.drift_allowance_m(c.keyframe);
+            // The correction must be one the drift since keyframe j can explain: a turn moves
+            // the scan's points too (by its lever), so a turned-round view of a symmetric place
+            // is no loop, however close.
+            let plausible = m.displacement_m(&newest.pose) < self.drift_allowance_m(c.keyframe);
             if m.score >= *min_score && plausible {
                 let closure = Closure {
                     from: c.keyframe,

@@ -69,6 +69,18 @@ impl BeamSet {
 }
 
 impl BeamSet {
+    /// The beams whose endpoints, with the base at `pose`, satisfy `keep` (map-frame x, y).
+    pub fn filtered(&self, pose: &Pose2, mut keep: impl FnMut(f64, f64) -> bool) -> Self {
+        let points = self
+            .points
+            .iter()
+            .zip(self.endpoints_at(pose))
+            .filter(|(_, (x, y))| keep(*x, *y))
+            .map(|(p, _)| *p)
+            .collect();
+        Self { points }
+    }
+
     /// The beam endpoints in the map frame for a base pose.
     pub fn endpoints_at<'a>(&'a self, pose: &Pose2) -> impl Iterator<Item = (f64, f64)> + 'a {
         let (s, c) = pose.theta.sin_cos();
@@ -423,6 +435,25 @@ mod tests {
     use crate::slam::dynamic_grid::DynamicGrid;
     use crate::slam::likelihood_field::BeamModel;
     use rand::SeedableRng;
+
+    #[test]
+    fn filtered_keeps_the_beams_that_end_in_mapped_space() {
+        // The wall x = 2 mapped for |y| ≤ 0.4 only; beams to its unmapped part are dropped.
+        let mut grid = DynamicGrid::new(GridConfig::default(), true);
+        let ranges: Vec<f32> = (-10..=10)
+            .map(|i| (2.0 / (f64::from(i) * 0.02).cos()) as f32)
+            .collect();
+        let seen = Scan::new(-0.2, 0.2, 0.02, 0.1, 10.0, &ranges).unwrap();
+        grid.insert_scan(&Pose2::identity(), &seen, None, 0.0);
+        let beams = BeamSet {
+            points: vec![(2.0, 0.0), (2.0, 0.3), (2.0, 1.0), (2.0, -1.5)],
+        };
+        let kept = beams.filtered(&Pose2::identity(), |x, y| grid.is_known(x, y));
+        assert_eq!(kept.points, vec![(2.0, 0.0), (2.0, 0.3)]);
+        // From 1 m further along y the same beams end elsewhere on the wall.
+        let kept = beams.filtered(&Pose2::new(0.0, -1.0, 0.0), |x, y| grid.is_known(x, y));
+        assert_eq!(kept.points, vec![(2.0, 1.0)]);
+    }
 
     #[test]
     fn covariance_is_the_spread_of_the_cloud() {

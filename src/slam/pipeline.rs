@@ -794,16 +794,28 @@ impl Session {
         let mut best_score = None;
         let mut n_eff = filter.len() as f64;
         let particles = filter.len() as f64;
-        if !beams.is_empty()
+        let depth = meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some());
+        // A virtual scan sees only a few metres ahead, so each frame's new wall lies just past
+        // the mapped part; scored, it pulls the cloud back onto the old wall (the estimate fell
+        // 3 cm a frame behind odometry along a classroom). Only beams ending in mapped space at
+        // the prediction are scored.
+        let known;
+        let scored = if depth {
+            known = beams.filtered(&predicted, |x, y| self.grid.is_known(x, y));
+            &known
+        } else {
+            &beams
+        };
+        if !scored.is_empty()
             && let Some(field) = self.field.field()
             && field.occupied_cells() >= 50
         {
-            let tau = if meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some()) {
+            let tau = if depth {
                 self.config.mcl.depth_temperature
             } else {
                 self.config.mcl.temperature
             };
-            let c = filter.correct(field, &beams, tau, &mut self.rng);
+            let c = filter.correct(field, scored, tau, &mut self.rng);
             best_score = Some(c.best_score);
             n_eff = c.n_eff;
         }
@@ -828,9 +840,18 @@ impl Session {
             );
             let registered = self.local_map.register(&query, &estimate, &window);
             match_score = registered.as_ref().map(|m| m.score);
+            // A virtual-scan match that moves the estimate must explain more of the scan than
+            // the estimate does: a narrow view of desks or a long wall fits as well 0.3 m along.
+            let supported = registered.as_ref().is_some_and(|m| {
+                !depth
+                    || m.displacement_m(&estimate) <= self.matcher.agree_tolerance_m
+                    || m.score
+                        >= self.local_map.score(&query, &estimate).unwrap_or(0.0) + r.depth_min_gain
+            });
             // A match odometry cannot explain is a wrong one (a narrow view turning into new
             // space), however well it scores.
             if let Some(m) = registered
+                && supported
                 && m.score >= r.min_score
                 && step_mahalanobis2(&predicted, &m.pose, &prior_cov) <= r.max_step_chi2
             {

@@ -154,6 +154,13 @@ impl MatchResult {
         self.information.try_inverse()
     }
 
+    /// How far the match moves the query's points from `from`: the translation plus the lever
+    /// times the turn (a turned-round view moves its points metres even in place).
+    pub fn displacement_m(&self, from: &Pose2) -> f64 {
+        let d = from.between(&self.pose);
+        d.x.hypot(d.y) + self.lever_m * d.theta.abs()
+    }
+
     /// The information of (x, y, lever·θ), in which all three axes are displacements.
     fn scaled_information(&self) -> Matrix3<f64> {
         let d = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / self.lever_m.max(0.1)));

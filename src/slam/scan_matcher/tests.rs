@@ -235,3 +235,21 @@ fn converges_on_real_carmen_pairs_with_1m_20deg_odometry_error() {
         assert!(refused * 10 <= errs.len(), "{log}: {refused} refused");
     }
 }
+
+#[test]
+fn displacement_counts_the_turn_by_its_lever() {
+    let from = Pose2::new(1.0, 1.0, 0.5);
+    let at = |pose: Pose2| MatchResult {
+        pose,
+        score: 1.0,
+        points: 10,
+        response: 1.0,
+        information: nalgebra::Matrix3::identity(),
+        lever_m: 2.0,
+    };
+    let slid = at(Pose2::new(1.3, 1.4, 0.5)).displacement_m(&from);
+    assert!((slid - 0.5).abs() < 1e-9, "{slid}");
+    // Turned round in place: its points move metres.
+    let turned = at(Pose2::new(1.0, 1.0, 0.5 + PI)).displacement_m(&from);
+    assert!((turned - 2.0 * PI).abs() < 1e-9, "{turned}");
+}
