@@ -909,22 +909,22 @@ impl Session {
                             let window = SearchWindow::new(r.recover_window_xy_m, deg.to_radians());
                             self.local_map
                                 .register(&query, &predicted, &window)
-                                .filter(|m| {
-                                    m.score >= r.recover_min_score
-                                        && m.score >= match_score.unwrap_or(0.0) + 0.2
+                                .filter(|w| {
+                                    w.score >= r.recover_min_score
+                                        && w.score >= match_score.unwrap_or(0.0) + 0.2
                                 })
                         })
                     })
                     .flatten();
-            if let Some(m) = wide
+            if let Some(w) = wide
                 && let Some(field) = self.field.field()
             {
-                let at_match = mean_log_score(field, &beams, &m.pose).exp();
+                let at_match = mean_log_score(field, &beams, &w.pose).exp();
                 if at_match >= gamma {
-                    filter.shift(&estimate, &m.pose);
-                    estimate = m.pose;
+                    filter.shift(&estimate, &w.pose);
+                    estimate = w.pose;
                     best_score = Some(at_match);
-                    match_score = Some(m.score);
+                    match_score = Some(w.score);
                 }
             }
         }
