@@ -177,26 +177,28 @@ pub fn score_scenario(
 mod tests {
     use super::*;
 
-    #[test]
-    fn frames_flagged_kidnapped_do_not_tilt_the_alignment() {
-        let truth: Vec<(f64, Pose2)> = (0..21)
-            .map(|i| (f64::from(i), Pose2::new(f64::from(i), 0.0, 0.0)))
-            .collect();
-        let lost = |i: usize| (10..13).contains(&i);
+    /// Scores an estimate that is `truth` moved by `offset(i)` on frame i, with the frames
+    /// where `flagged(i)` holds flagged kidnapped.
+    fn score_offset(
+        truth: Vec<(f64, Pose2)>,
+        offset: impl Fn(usize) -> (f64, f64),
+        flagged: impl Fn(usize) -> bool,
+        kidnap_frames: &[usize],
+    ) -> ScenarioScore {
         let estimate: Vec<(f64, Pose2)> = truth
             .iter()
             .enumerate()
             .map(|(i, &(t, p))| {
-                let off = if lost(i) { 30.0 } else { 0.0 };
-                (t, Pose2::new(p.x, p.y + off, 0.0))
+                let (dx, dy) = offset(i);
+                (t, Pose2::new(p.x + dx, p.y + dy, p.theta))
             })
             .collect();
         let frames: Vec<(f64, bool)> = truth
             .iter()
             .enumerate()
-            .map(|(i, &(t, _))| (t, lost(i)))
+            .map(|(i, &(t, _))| (t, flagged(i)))
             .collect();
-        let s = score_scenario(
+        score_scenario(
             &ScenarioRun {
                 base_truth: &Trajectory::from_planar(truth),
                 base_estimate: &Trajectory::from_planar(estimate),
@@ -204,12 +206,26 @@ mod tests {
                 detected_changes: &[],
             },
             &ScenarioTruthPoints {
-                kidnap_frames: &[10],
+                kidnap_frames,
                 changed_objects: &[],
             },
             &KidnapCriteria::default(),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn frames_flagged_kidnapped_do_not_tilt_the_alignment() {
+        let truth: Vec<(f64, Pose2)> = (0..21)
+            .map(|i| (f64::from(i), Pose2::new(f64::from(i), 0.0, 0.0)))
+            .collect();
+        let lost = |i: usize| (10..13).contains(&i);
+        let s = score_offset(
+            truth,
+            |i| (0.0, if lost(i) { 30.0 } else { 0.0 }),
+            lost,
+            &[10],
+        );
         assert!(s.ate_rmse_m < 1e-9, "ATE {}", s.ate_rmse_m);
         assert_eq!(s.kidnaps.detected_in_time, 1);
         assert_eq!(s.kidnaps.outcomes[0].recover_delay_frames, Some(3));
@@ -231,30 +247,12 @@ mod tests {
             30..45 => 15.0,
             _ => 0.0,
         };
-        let estimate: Vec<(f64, Pose2)> = truth
-            .iter()
-            .enumerate()
-            .map(|(i, &(t, p))| (t, Pose2::new(p.x + off(i), p.y, 0.0)))
-            .collect();
-        let frames: Vec<(f64, bool)> = truth
-            .iter()
-            .enumerate()
-            .map(|(i, &(t, _))| (t, (10..13).contains(&i)))
-            .collect();
-        let s = score_scenario(
-            &ScenarioRun {
-                base_truth: &Trajectory::from_planar(truth),
-                base_estimate: &Trajectory::from_planar(estimate),
-                frames: &frames,
-                detected_changes: &[],
-            },
-            &ScenarioTruthPoints {
-                kidnap_frames: &[10, 30],
-                changed_objects: &[],
-            },
-            &KidnapCriteria::default(),
-        )
-        .unwrap();
+        let s = score_offset(
+            truth,
+            |i| (off(i), 0.0),
+            |i| (10..13).contains(&i),
+            &[10, 30],
+        );
         // The plain ATE keeps every vouched frame, the late one included.
         assert!(s.ate_rmse_m > 5.0, "ATE {}", s.ate_rmse_m);
         let delays: Vec<_> = s
