@@ -3,9 +3,12 @@
 //! time against a server on loopback; prints p50/p99 frame latency, the frames per second
 //! sustained, refusals, and the machine's load average before and after.
 //!
-//! cargo run --release --example load -- [--sessions 8] [--hz 10] [--seconds 20] [--url URL]
+//! cargo run --release --example load -- [--sessions 8] [--hz 10] [--seconds 20] [--lockstep]
+//! [--url URL]
 //! Without --url it starts the server in-process on a free port with a fresh database. The frames
-//! are rendered before the clock starts; every session posts the same run (its own engine seed).
+//! are rendered before the clock starts. As independent robots would, session s starts 3 s·s
+//! further along the route and s/N of a period later; `--lockstep` posts the same frames at the
+//! same instants from every session instead (the worst case: their heavy frames coincide).
 
 use dikslam::config::Config;
 use dikslam::service::Application;
@@ -18,6 +21,7 @@ struct Args {
     sessions: usize,
     hz: f64,
     seconds: f64,
+    lockstep: bool,
     url: Option<String>,
 }
 
@@ -26,9 +30,14 @@ fn args() -> Args {
         sessions: 8,
         hz: 10.0,
         seconds: 20.0,
+        lockstep: false,
         url: None,
     };
-    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let mut argv: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(i) = argv.iter().position(|a| a == "--lockstep") {
+        argv.remove(i);
+        a.lockstep = true;
+    }
     for pair in argv.chunks(2) {
         let v = pair.get(1).cloned().unwrap_or_default();
         match pair[0].as_str() {
@@ -68,10 +77,15 @@ async fn main() -> anyhow::Result<()> {
         }
     };
     let frames_per_session = ((a.seconds * a.hz).round() as usize).max(1);
+    let stride = if a.lockstep {
+        0
+    } else {
+        (3.0 * a.hz).round() as usize
+    };
     let run = Scenario::new(
         ScenarioKind::Static,
         &SimOptions {
-            frames: Some(frames_per_session),
+            frames: Some(frames_per_session + stride * a.sessions.saturating_sub(1)),
             rate_hz: a.hz,
             ..SimOptions::default()
         },
@@ -91,17 +105,23 @@ async fn main() -> anyhow::Result<()> {
     let frame_bytes = encoded[0].rgb_png.as_ref().map_or(0, Vec::len)
         + encoded[0].depth_png.as_ref().map_or(0, Vec::len);
     println!(
-        "{} sessions × {} Hz × {} s of 320×240 RGB-D + lidar ({} kB per frame) against {base}; load average before: {}",
+        "{} sessions × {} Hz × {} s of 320×240 RGB-D + lidar ({} kB per frame), {}, against {base}; load average before: {}",
         a.sessions,
         a.hz,
         a.seconds,
         frame_bytes / 1024,
+        if a.lockstep {
+            "in lockstep"
+        } else {
+            "staggered"
+        },
         loadavg()
     );
     let client = Client::new(base);
     let encoded = std::sync::Arc::new(encoded);
     let started = Instant::now();
     let mut tasks = Vec::new();
+    let sessions = a.sessions;
     for s in 0..a.sessions {
         let client = client.clone();
         let encoded = encoded.clone();
@@ -110,9 +130,14 @@ async fn main() -> anyhow::Result<()> {
             let session = client.create_session(&body).await?;
             let mut latencies_ms = Vec::new();
             let (mut refused, mut failed) = (0usize, 0usize);
-            let mut tick = tokio::time::interval(period);
+            let phase = if stride == 0 {
+                Duration::ZERO
+            } else {
+                period.mul_f64(s as f64 / sessions as f64)
+            };
+            let mut tick = tokio::time::interval_at(tokio::time::Instant::now() + phase, period);
             tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-            for f in encoded.iter() {
+            for f in encoded.iter().skip(s * stride).take(frames_per_session) {
                 tick.tick().await;
                 let t0 = Instant::now();
                 match client.post_frame(&session.id, f).await {
