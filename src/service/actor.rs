@@ -376,3 +376,71 @@ fn acknowledge(seq: u64, r: &FrameResult, queue_ms: f64) -> (FrameWrite, FrameAc
     };
     (write, ack)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::Odometry;
+    use crate::slam::SessionConfig;
+    use crate::store::test_support::temp_store;
+
+    fn frame(stamp: f64) -> Frame {
+        Frame::odometry_only(stamp, Odometry::new(0.1 * stamp, 0.0, 0.0).unwrap()).unwrap()
+    }
+
+    #[tokio::test]
+    async fn a_full_queue_refuses_with_retry_after_and_loses_nothing_it_accepted() {
+        let (_dir, store) = temp_store().await;
+        let id = SessionId::new_random();
+        store
+            .create_session(id, "t", "mapping", None, "{}")
+            .await
+            .unwrap();
+        let session = Session::new(SessionConfig::default()).unwrap();
+        let h = SessionHandle::spawn(id, session, store.clone(), 1, 8, 3);
+
+        // Hold the engine in a job until released, so the queue's one slot stays taken.
+        let (started_tx, started_rx) = oneshot::channel();
+        let (release_tx, release_rx) = std::sync::mpsc::channel::<()>();
+        let busy = {
+            let h = h.clone();
+            tokio::spawn(async move {
+                h.with(move |_| {
+                    let _ = started_tx.send(());
+                    let _ = release_rx.recv();
+                })
+                .await
+            })
+        };
+        started_rx.await.unwrap();
+        let queued = {
+            let h = h.clone();
+            tokio::spawn(async move { h.submit(frame(1.0)).await })
+        };
+        let slot_taken = async {
+            while h.tx.capacity() > 0 {
+                tokio::task::yield_now().await;
+            }
+        };
+        tokio::time::timeout(std::time::Duration::from_secs(10), slot_taken)
+            .await
+            .expect("the queued frame takes the queue's slot");
+        match h.submit(frame(2.0)).await {
+            Err(ApiError::Busy { retry_after_s, .. }) => assert_eq!(retry_after_s, 3),
+            other => panic!("expected Busy, got {other:?}"),
+        }
+
+        release_tx.send(()).unwrap();
+        busy.await.unwrap().unwrap();
+        assert_eq!(queued.await.unwrap().unwrap().seq, 0);
+        assert_eq!(h.submit(frame(2.0)).await.unwrap().seq, 1);
+        let stored: Vec<f64> = store
+            .trajectory(id)
+            .await
+            .unwrap()
+            .iter()
+            .map(|p| p.stamp_s)
+            .collect();
+        assert_eq!(stored, [1.0, 2.0]);
+    }
+}
