@@ -17,7 +17,7 @@ use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{Candidate, PlaceIndex, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
-use crate::geometry::{Pose2, Pose3};
+use crate::geometry::{Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
 use crate::vision::{Signature, SignatureConfig};
@@ -197,6 +197,12 @@ const FIELD_MAX_FLIPS: usize = 100;
 /// The narrowest view the wide heading search runs on: a depth camera's 57° of plain wall
 /// matches at many headings.
 const MIN_RECOVER_FOV_RAD: f64 = 2.0 * std::f64::consts::FRAC_PI_3;
+/// A search for a place elsewhere that found none is not repeated until the estimate has moved
+/// this far or turned this much, or the fit has changed this much (a carry changes the view, not
+/// the estimate): from nearly the same pose and view it finds none again, at up to 35 ms a frame.
+const DOUBT_RETRY_M: f64 = 0.25;
+const DOUBT_RETRY_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
+const DOUBT_RETRY_SCORE: f64 = 0.1;
 
 /// One robot run: the engine's whole state.
 pub struct Session {
@@ -217,6 +223,8 @@ pub struct Session {
     probation_left_m: f64,
     /// Distance driven since a bad-fit kidnap that no place has confirmed yet.
     unconfirmed_m: Option<f64>,
+    /// The estimate and fit of the last search for a place elsewhere, if it found none.
+    fruitless_doubt: Option<(Pose2, f64)>,
     keyframes: Vec<Keyframe>,
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
@@ -304,6 +312,7 @@ impl Session {
             client_kidnap_flag: false,
             probation_left_m: 0.0,
             unconfirmed_m: None,
+            fruitless_doubt: None,
             keyframes: Vec::new(),
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
@@ -580,6 +589,16 @@ impl Session {
         let better = r.score >= k.elsewhere_min_score
             && r.score >= current.unwrap_or(0.0) + k.elsewhere_margin;
         (far && better).then_some(r)
+    }
+
+    /// Whether a search for a place elsewhere at the estimate with fit `current` would repeat
+    /// the last one that found none (see [`DOUBT_RETRY_M`]).
+    fn repeats_fruitless_doubt(&self, current: f64) -> bool {
+        self.fruitless_doubt.is_some_and(|(pose, fit)| {
+            pose.distance(&self.pose) < DOUBT_RETRY_M
+                && wrap_angle(pose.theta - self.pose.theta).abs() < DOUBT_RETRY_RAD
+                && (fit - current).abs() < DOUBT_RETRY_SCORE
+        })
     }
 
     /// Puts the robot at a verified place: re-seeds the particles there (§11 step 3, tight,
@@ -954,9 +973,13 @@ impl Session {
                 // Doubt needs evidence: beams contradicting mapped space, not beams that end in
                 // space never seen (a new room that looks like an old one).
                 let current = match_score.or(best_score);
-                if in_mapped_space && current.is_some_and(|c| c < self.config.kidnap.doubt_score) {
+                if let Some(c) =
+                    current.filter(|c| in_mapped_space && *c < self.config.kidnap.doubt_score)
+                    && !self.repeats_fruitless_doubt(c)
+                {
                     signature = self.signature(&frame);
                     elsewhere = self.place_elsewhere(m, signature.as_ref(), current);
+                    self.fruitless_doubt = elsewhere.is_none().then_some((self.pose, c));
                 }
                 let place = elsewhere.as_ref().map(|r| r.pose);
                 kidnap_now =
@@ -971,6 +994,7 @@ impl Session {
         if let Some(cause) = kidnap_now {
             self.kidnapped = true;
             self.link_from = None;
+            self.fruitless_doubt = None;
             self.unconfirmed_m = (cause == KidnapCause::BadFit
                 && self.config.kidnap.resume_after_m > 0.0)
                 .then_some(0.0);
@@ -1240,6 +1264,24 @@ mod tests {
         bad.stamp = f64::NAN;
         assert!(s.process(bad).is_err());
         assert_eq!(before, (s.pose(), s.frame_count(), s.particles()));
+    }
+
+    #[test]
+    fn a_fruitless_doubt_search_is_repeated_only_after_the_pose_or_the_fit_changes() {
+        let mut s = Session::new(lidar_config()).unwrap();
+        assert!(!s.repeats_fruitless_doubt(0.6), "no search has run yet");
+        s.pose = Pose2::new(2.0, 1.0, 0.5);
+        s.fruitless_doubt = Some((s.pose, 0.6));
+        assert!(s.repeats_fruitless_doubt(0.65));
+        s.pose = Pose2::new(2.3, 1.0, 0.5);
+        assert!(!s.repeats_fruitless_doubt(0.6), "moved 0.3 m");
+        s.pose = Pose2::new(2.0, 1.0, 0.5 + 12f64.to_radians());
+        assert!(!s.repeats_fruitless_doubt(0.6), "turned 12°");
+        s.pose = Pose2::new(2.0, 1.0, 0.5);
+        assert!(
+            !s.repeats_fruitless_doubt(0.3),
+            "a carry changes the fit, not the estimate"
+        );
     }
 
     #[test]
