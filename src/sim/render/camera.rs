@@ -128,6 +128,7 @@ pub fn render(
     let mut irradiance = vec![0f32; w * h];
     let lights = Lights::from(lighting);
     scratch.lamp_memo.begin_frame();
+    scratch.sun_memo.begin_frame();
     let mut caches = Caches {
         floor: std::mem::take(&mut scratch.floor_cache),
         walls: std::mem::take(&mut scratch.wall_cache),
@@ -138,9 +139,9 @@ pub fn render(
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
     let level = m[(0, 1)].abs() < 1e-12 && m[(1, 1)].abs() < 1e-12;
-    let dir = |u: usize, v: usize| -> [f64; 3] {
-        let xn = (u as f64 - cam.cx) / cam.fx;
-        let yn = (v as f64 - cam.cy) / cam.fy;
+    // Per column and per row, the normalised image coordinates (no division per pixel).
+    let rows: Vec<f64> = (0..h).map(|v| (v as f64 - cam.cy) / cam.fy).collect();
+    let dir = |xn: f64, yn: f64| -> [f64; 3] {
         let z = m[(2, 0)] * xn + m[(2, 1)] * yn + m[(2, 2)];
         if level {
             // The horizontal part of a level camera's ray depends on the column only.
@@ -154,9 +155,10 @@ pub fn render(
         }
     };
     for u in 0..w {
+        let xn = (u as f64 - cam.cx) / cam.fx;
         let mut column: Option<(f64, [f64; 2])> = None;
-        for v in 0..h {
-            let d = dir(u, v);
+        for (v, &yn) in rows.iter().enumerate() {
+            let d = dir(xn, yn);
             let (hn, u2) = match column {
                 Some(ready) if level => ready,
                 _ => {
@@ -188,8 +190,9 @@ pub fn render(
                 view.depth_m[idx] = t as f32;
             }
             view.cos_incidence[idx] = cos.abs() as f32;
-            for ch in 0..3 {
-                view.rgb[idx * 3 + ch] = to_byte(shade_out.rgb[ch]);
+            let rgb = shade_out.rgb;
+            if let Some(px) = view.rgb.get_mut(idx * 3..idx * 3 + 3) {
+                px.copy_from_slice(&[to_byte(rgb[0]), to_byte(rgb[1]), to_byte(rgb[2])]);
             }
             view.shadow[idx] = if shade_out.shadow { 255 } else { 0 };
             irradiance[idx] = shade_out.irradiance;

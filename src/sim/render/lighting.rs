@@ -26,7 +26,7 @@
 
 use super::lattice::Known;
 use super::scene::{LampR, Prim, Scene, Scratch, WallSurface};
-use super::shadow_memo::Span;
+use super::shadow_memo::{Span, SunStep};
 use super::texture::MaterialR;
 use serde::{Deserialize, Serialize};
 
@@ -257,43 +257,147 @@ fn judge_spans(scene: &Scene, spans: &[Span], z0: f64, k: f64, rh: f64) -> Path 
 /// Traces from `p` towards the sun: the first exterior-wall crossing below the ceiling decides
 /// reach (window or gap: reached; solid: not), objects and interior walls before it occlude.
 pub fn sun_path(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scratch) -> Path {
-    let SunRay { u, k, .. } = *sun;
+    let k = sun.k;
     let r_max = (scene.ceiling - p[2]) / k;
-    let mut exit: Option<(f64, bool)> = None;
-    let mut occluded_at = f64::INFINITY;
-    scene.cast2([p[0], p[1]], u, r_max, scratch, &mut |h, r_exit| {
+    let mut walk = SunWalk::default();
+    scene.cast2([p[0], p[1]], sun.u, r_max, scratch, &mut |h, r_exit| {
         let Some(h) = h else {
-            return exit.is_none_or(|(r, _)| r > r_exit);
+            return walk.goes_on(r_exit);
         };
-        if h.r_in > r_max {
-            return true;
-        }
-        match h.prim {
-            Prim::Wall(i) => {
-                let w = &scene.walls[i as usize];
-                let z = p[2] + k * h.r_in;
-                let surf = w.surface_at(h.s, z);
-                if w.exterior {
-                    let open = matches!(surf, WallSurface::Gap | WallSurface::Window(_));
-                    if exit.is_none_or(|(r, _)| h.r_in < r) {
-                        exit = Some((h.r_in, open));
-                    }
-                } else if matches!(surf, WallSurface::Solid | WallSurface::ClosedDoor(_)) {
-                    occluded_at = occluded_at.min(h.r_in);
-                }
-            }
-            Prim::Part(i) => {
-                if blocks_part(scene, i, p[2], k, h.r_in, h.r_out, r_max) {
-                    occluded_at = occluded_at.min(h.r_in.max(0.0));
-                }
-            }
+        if h.r_in <= r_max {
+            walk.cross(scene, h.prim, h.r_in, h.r_out, h.s, p[2], k, r_max);
         }
         true
     });
-    match exit {
-        Some((r, true)) if occluded_at < r => Path::Occluded,
-        Some((_, true)) => Path::Lit,
-        _ => Path::NotReached,
+    walk.path()
+}
+
+/// [`sun_path`] for a point at height 0 or more whose walk over the grid is kept in
+/// `scratch.sun_memo` for the next point with the same x, y (a wall or object column): the
+/// walk is recorded once, as far as a point at height 0 needs it, and replayed per height
+/// with the same tests in the same order, so the answer is the same.
+pub fn sun_path_memo(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scratch) -> Path {
+    // Heights below 0 would need a longer walk than the one recorded, and a walk from outside
+    // the grid may skip cells before it enters.
+    if p[2].is_nan() || p[2] < 0.0 || scene.grid.cell_of(p[0], p[1]).is_none() {
+        return sun_path(scene, p, sun, scratch);
+    }
+    if !scratch.sun_memo.holds(p[0], p[1]) {
+        record_sun_walk(scene, p, sun, scratch);
+    }
+    let r_max = (scene.ceiling - p[2]) / sun.k;
+    let mut walk = SunWalk::default();
+    for step in &scratch.sun_memo.steps {
+        match *step {
+            SunStep::Hit(sp) => {
+                if sp.r_in <= r_max {
+                    walk.cross(scene, sp.prim, sp.r_in, sp.r_out, sp.s, p[2], sun.k, r_max);
+                }
+            }
+            SunStep::CellEnd(r) => {
+                let r_exit = r.min(r_max);
+                if !walk.goes_on(r_exit) || r_exit >= r_max {
+                    break;
+                }
+            }
+        }
+    }
+    walk.path()
+}
+
+/// Records the sun ray's walk from (p[0], p[1]) as far as a point there at height 0 walks:
+/// every crossing [`Scene::cast2`] reports and every cell end, up to where the exit found so
+/// far lies within the cell just left.
+fn record_sun_walk(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scratch) {
+    let reach = scene.ceiling / sun.k;
+    let mut steps = std::mem::take(scratch.sun_memo.fill(p[0], p[1]));
+    let mut exit = f64::INFINITY;
+    scene.cast2([p[0], p[1]], sun.u, reach, scratch, &mut |h, r_exit| {
+        let Some(h) = h else {
+            steps.push(SunStep::CellEnd(r_exit));
+            return exit > r_exit;
+        };
+        if let Prim::Wall(i) = h.prim
+            && scene.walls[i as usize].exterior
+        {
+            exit = exit.min(h.r_in);
+        }
+        steps.push(SunStep::Hit(Span {
+            prim: h.prim,
+            r_in: h.r_in,
+            r_out: h.r_out,
+            s: h.s,
+        }));
+        true
+    });
+    scratch.sun_memo.steps = steps;
+}
+
+/// What a sun shadow ray has met so far: the nearest exterior-wall crossing (and whether the
+/// sun gets through there), and the nearest occluder.
+#[derive(Debug, Clone, Copy)]
+struct SunWalk {
+    exit: Option<(f64, bool)>,
+    occluded_at: f64,
+}
+
+impl Default for SunWalk {
+    fn default() -> Self {
+        Self {
+            exit: None,
+            occluded_at: f64::INFINITY,
+        }
+    }
+}
+
+impl SunWalk {
+    /// Whether the walk must go on past a cell it leaves at `r_exit` (no exit found before).
+    fn goes_on(&self, r_exit: f64) -> bool {
+        self.exit.is_none_or(|(r, _)| r > r_exit)
+    }
+
+    /// Takes in a crossing of `prim` (entry, exit, wall coordinate) by the ray rising from
+    /// height `z0` by `k` per horizontal metre up to `r_max`.
+    #[allow(clippy::too_many_arguments)]
+    fn cross(
+        &mut self,
+        scene: &Scene,
+        prim: Prim,
+        r_in: f64,
+        r_out: f64,
+        s: f64,
+        z0: f64,
+        k: f64,
+        r_max: f64,
+    ) {
+        match prim {
+            Prim::Wall(i) => {
+                let w = &scene.walls[i as usize];
+                let surf = w.surface_at(s, z0 + k * r_in);
+                if w.exterior {
+                    let open = matches!(surf, WallSurface::Gap | WallSurface::Window(_));
+                    if self.exit.is_none_or(|(r, _)| r_in < r) {
+                        self.exit = Some((r_in, open));
+                    }
+                } else if matches!(surf, WallSurface::Solid | WallSurface::ClosedDoor(_)) {
+                    self.occluded_at = self.occluded_at.min(r_in);
+                }
+            }
+            Prim::Part(i) => {
+                if blocks_part(scene, i, z0, k, r_in, r_out, r_max) {
+                    self.occluded_at = self.occluded_at.min(r_in.max(0.0));
+                }
+            }
+        }
+    }
+
+    /// The path the walk found.
+    fn path(&self) -> Path {
+        match self.exit {
+            Some((r, true)) if self.occluded_at < r => Path::Occluded,
+            Some((_, true)) => Path::Lit,
+            _ => Path::NotReached,
+        }
     }
 }
 
@@ -471,9 +575,14 @@ pub fn shade(
     if let Some(sun) = &lighting.sun
         && let Some(e) = sun_term(sun, n)
     {
-        let path = known
-            .sun()
-            .unwrap_or_else(|| sun_path(scene, origin, sun, scratch));
+        // Vertical surfaces share their 2-D shadow-ray origin down a column.
+        let path = known.sun().unwrap_or_else(|| {
+            if n[2] == 0.0 {
+                sun_path_memo(scene, origin, sun, scratch)
+            } else {
+                sun_path(scene, origin, sun, scratch)
+            }
+        });
         match path {
             Path::Lit => {
                 direct.sun += e;

@@ -5,7 +5,7 @@ use super::floor_cache::FloorCache;
 use super::glint::Glints;
 use super::lamp_index::LampIndex;
 use super::num::cell_index;
-use super::shadow_memo::LampMemo;
+use super::shadow_memo::{LampMemo, SunMemo};
 use super::texture::{MaterialR, TextureMemo};
 use super::wall_cache::WallCache;
 use crate::sim::SimError;
@@ -305,14 +305,15 @@ pub struct Scene {
 }
 
 /// Per-ray scratch: a mailbox so a primitive spanning several cells is tested once per ray,
-/// the crossings of the current ray, the frame's reusable lamp shadow-ray crossings, and the
-/// run's floor and wall light visibility (kept while scene and lights stay the same).
+/// the crossings of the current ray, the frame's reusable lamp and sun shadow-ray crossings, and
+/// the run's floor and wall light visibility (kept while scene and lights stay the same).
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     stamp: u32,
     seen: Vec<u32>,
     pub hits: Vec<Hit2>,
     pub lamp_memo: LampMemo,
+    pub sun_memo: SunMemo,
     pub floor_cache: FloorCache,
     pub wall_cache: WallCache,
     pub texture: TextureMemo,

@@ -1,6 +1,7 @@
-//! Reuse of lamp shadow-ray crossings between shading points that share a 2-D position (the
-//! pixels of one wall column under a level camera): only their heights differ, so each lamp's
-//! 2-D crossings are found once and every point only redoes the height tests.
+//! Reuse of shadow-ray crossings between shading points that share a 2-D position (the
+//! pixels of one wall or object column under a level camera): only their heights differ, so
+//! each lamp's 2-D crossings, and the sun ray's walk over the grid, are found once and every
+//! point only redoes the height tests.
 
 use super::scene::Prim;
 
@@ -58,6 +59,45 @@ impl LampMemo {
     }
 }
 
+/// One step of a sun shadow ray's walk over the world grid, in walk order.
+#[derive(Debug, Clone, Copy)]
+pub enum SunStep {
+    /// A crossing the walk reports (its exit is not behind the origin).
+    Hit(Span),
+    /// The end of a grid cell: where the walk leaves it, at most the recorded reach.
+    CellEnd(f64),
+}
+
+/// The sun ray's walk from one 2-D point, valid for the frame it was recorded in. It covers
+/// every point above that 2-D position at height 0 or more.
+#[derive(Debug, Clone, Default)]
+pub struct SunMemo {
+    frame: u64,
+    recorded: u64,
+    key: [u64; 2],
+    pub steps: Vec<SunStep>,
+}
+
+impl SunMemo {
+    /// Forgets the walk (a new frame may use another scene or sun).
+    pub fn begin_frame(&mut self) {
+        self.frame += 1;
+    }
+
+    /// Whether the stored walk is this frame's from exactly (x, y).
+    pub fn holds(&self, x: f64, y: f64) -> bool {
+        self.frame != 0 && self.recorded == self.frame && self.key == [x.to_bits(), y.to_bits()]
+    }
+
+    /// Empties the walk for one from (x, y).
+    pub fn fill(&mut self, x: f64, y: f64) -> &mut Vec<SunStep> {
+        self.recorded = self.frame;
+        self.key = [x.to_bits(), y.to_bits()];
+        self.steps.clear();
+        &mut self.steps
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,5 +118,17 @@ mod tests {
         assert!(m.get(1, 1.0, 2.0).is_none());
         m.begin_frame();
         assert!(m.get(2, 1.0, 2.0).is_none());
+    }
+
+    #[test]
+    fn the_sun_walk_answers_only_its_point_and_frame() {
+        let mut m = SunMemo::default();
+        assert!(!m.holds(1.0, 2.0));
+        m.begin_frame();
+        m.fill(1.0, 2.0).push(SunStep::CellEnd(0.5));
+        assert!(m.holds(1.0, 2.0));
+        assert!(!m.holds(1.0, 2.000_000_1));
+        m.begin_frame();
+        assert!(!m.holds(1.0, 2.0));
     }
 }

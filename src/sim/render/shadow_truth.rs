@@ -40,12 +40,12 @@ pub fn keep_visible_shadows(shadow: &mut [u8], irradiance: &[f32], w: usize, h: 
         while let Some(p) = stack.pop() {
             s += f64::from(irradiance[p]);
             count += 1.0;
-            for q in neighbours(p, w, h) {
+            for_neighbours(p, w, h, |q| {
                 if shadow[q] != 0 && label[q] == 0 {
                     label[q] = l;
                     stack.push(q);
                 }
-            }
+            });
         }
         sums.push((s, count));
     }
@@ -62,7 +62,7 @@ pub fn keep_visible_shadows(shadow: &mut [u8], irradiance: &[f32], w: usize, h: 
         next.clear();
         for &p in &frontier {
             let l = owner[p];
-            for q in neighbours(p, w, h) {
+            for_neighbours(p, w, h, |q| {
                 if owner[q] == 0 {
                     owner[q] = l;
                     next.push(q);
@@ -71,7 +71,7 @@ pub fn keep_visible_shadows(shadow: &mut [u8], irradiance: &[f32], w: usize, h: 
                         ring[l as usize].push(e);
                     }
                 }
-            }
+            });
         }
         std::mem::swap(&mut frontier, &mut next);
     }
@@ -94,17 +94,18 @@ pub fn keep_visible_shadows(shadow: &mut [u8], irradiance: &[f32], w: usize, h: 
     }
 }
 
-/// The in-image 8-neighbours of pixel `p`.
-fn neighbours(p: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
-    let (u, v) = ((p % w) as isize, (p / w) as isize);
-    (-1isize..=1)
-        .flat_map(move |dv| (-1isize..=1).map(move |du| (du, dv)))
-        .filter(|&d| d != (0, 0))
-        .filter_map(move |(du, dv)| {
-            let (x, y) = (u + du, v + dv);
-            (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
-                .then(|| y as usize * w + x as usize)
-        })
+/// Calls `f` with each in-image 8-neighbour of pixel `p`, row by row from the top left (plain
+/// loops: this runs for every pixel of every patch and its ring).
+#[inline]
+fn for_neighbours(p: usize, w: usize, h: usize, mut f: impl FnMut(usize)) {
+    let (u, v) = (p % w, p / w);
+    for y in v.saturating_sub(1)..(v + 2).min(h) {
+        for x in u.saturating_sub(1)..(u + 2).min(w) {
+            if x != u || y != v {
+                f(y * w + x);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
