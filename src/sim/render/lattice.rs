@@ -160,6 +160,7 @@ impl Default for Tile {
 impl Tile {
     /// What the lattice gives the point at (u, v) in lattice units within the tile, for a
     /// tile with `slots` lamps. `point(a, b)` works out a missing lattice point.
+    #[inline]
     pub fn lookup(
         &mut self,
         u: f64,
@@ -168,9 +169,40 @@ impl Tile {
         point: &mut dyn FnMut(usize, usize) -> PointLight,
     ) -> Lookup {
         let (ia, ib) = (lattice_index(u), lattice_index(v));
-        let mut words = [0u64; 4];
-        let mut light = [[0f32; 3]; 4];
-        for (k, (da, db)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+        let base = ib * SIDE + ia;
+        let p = &self.points;
+        let valid = p[base].word & p[base + 1].word & p[base + SIDE].word & p[base + SIDE + 1].word;
+        if valid & VALID == 0 {
+            self.fill(ia, ib, point);
+        }
+        let p = &self.points;
+        let (a, b, c, d) = (p[base], p[base + 1], p[base + SIDE], p[base + SIDE + 1]);
+        let known = Known {
+            word: a.word,
+            agree: !((a.word ^ b.word) | (a.word ^ c.word) | (a.word ^ d.word)),
+        };
+        let all_agree =
+            a.word == b.word && a.word == c.word && a.word == d.word && slots <= MAX_SLOTS;
+        let light = all_agree.then(|| {
+            let (fu, fv) = (
+                (u - ia as f64).clamp(0.0, 1.0),
+                (v - ib as f64).clamp(0.0, 1.0),
+            );
+            let at = |j: usize| {
+                let lo = f64::from(a.light[j]) * (1.0 - fu) + f64::from(b.light[j]) * fu;
+                let hi = f64::from(c.light[j]) * (1.0 - fu) + f64::from(d.light[j]) * fu;
+                lo * (1.0 - fv) + hi * fv
+            };
+            [at(0), at(1), at(2)]
+        });
+        Lookup { known, light }
+    }
+
+    /// Works out the missing corners of square (ia, ib), kept out of the lookup's hot path.
+    #[cold]
+    #[inline(never)]
+    fn fill(&mut self, ia: usize, ib: usize, point: &mut dyn FnMut(usize, usize) -> PointLight) {
+        for (da, db) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
             let (a, b) = (ia + da, ib + db);
             let stored = &mut self.points[b * SIDE + a];
             if stored.word & VALID == 0 {
@@ -180,35 +212,15 @@ impl Tile {
                     light: p.light.map(|v| v as f32),
                 };
             }
-            words[k] = stored.word;
-            light[k] = stored.light;
         }
-        let [a, b, c, d] = words;
-        let known = Known {
-            word: a,
-            agree: !((a ^ b) | (a ^ c) | (a ^ d)),
-        };
-        let all_agree = a == b && a == c && a == d && slots <= MAX_SLOTS;
-        let light = all_agree.then(|| {
-            let (fu, fv) = (
-                (u - ia as f64).clamp(0.0, 1.0),
-                (v - ib as f64).clamp(0.0, 1.0),
-            );
-            let at = |j: usize| {
-                let lo = f64::from(light[0][j]) * (1.0 - fu) + f64::from(light[1][j]) * fu;
-                let hi = f64::from(light[2][j]) * (1.0 - fu) + f64::from(light[3][j]) * fu;
-                lo * (1.0 - fv) + hi * fv
-            };
-            [at(0), at(1), at(2)]
-        });
-        Lookup { known, light }
     }
 }
 
 /// The lattice square `floor(v)` of a coordinate in lattice units within a tile (the cast
-/// truncates, which is the floor from 0 on, and takes anything below 0, or NaN, to 0).
+/// truncates, which is the floor from 0 on, and takes NaN to 0; through `i32`, which converts
+/// in far fewer instructions than `usize`).
 fn lattice_index(v: f64) -> usize {
-    (v as usize).min(PER_TILE - 1)
+    (v as i32).clamp(0, PER_TILE as i32 - 1) as usize
 }
 
 #[cfg(test)]
@@ -249,5 +261,7 @@ mod tests {
         assert_eq!(lattice_index(-1e-9), 0);
         assert_eq!(lattice_index(3.5), 3);
         assert_eq!(lattice_index(32.0), PER_TILE - 1);
+        assert_eq!(lattice_index(1e300), PER_TILE - 1);
+        assert_eq!(lattice_index(f64::NAN), 0);
     }
 }

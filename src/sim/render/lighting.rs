@@ -553,11 +553,15 @@ pub fn shade(
     let glossy = mat.specular > 0.0;
     if lighting.lamps_on {
         for (slot, &li) in lamps.iter().enumerate() {
+            // A lamp known to be kept out adds nothing: no need for its term.
+            let known_path = known.lamp(slot);
+            if known_path == Some(Path::NotReached) {
+                continue;
+            }
             let Some(t) = lamp_term(&scene.lamps[li as usize], p, n) else {
                 continue;
             };
-            let path = known
-                .lamp(slot)
+            let path = known_path
                 .unwrap_or_else(|| lamp_path_indexed(scene, li as usize, origin, scratch));
             match path {
                 Path::Lit => {

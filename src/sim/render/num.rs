@@ -15,10 +15,13 @@ pub fn floor(x: f64) -> f64 {
     }
 }
 
-/// The cell `floor(v)` of a coordinate in cell units, if it lies in `0..n`.
+/// The cell `floor(v)` of a coordinate in cell units, if it lies in `0..n` (`n` below 2³¹).
+/// Converts through `i32` and compares integers: the unsigned conversions both ways take a
+/// dozen instructions each on x86-64, and from 0 on truncation is the floor.
 #[inline]
 pub fn cell_index(v: f64, n: usize) -> Option<usize> {
-    (v >= 0.0 && v < n as f64).then_some(v as usize)
+    let i = v as i32 as usize;
+    (v >= 0.0 && i < n).then_some(i)
 }
 
 /// `x.powi(n)` by the same square-and-multiply sequence as the runtime's `__powidf2`, so bit
@@ -83,5 +86,8 @@ mod tests {
         assert_eq!(cell_index(-0.1, 3), None);
         assert_eq!(cell_index(0.0, 3), Some(0));
         assert_eq!(cell_index(f64::NAN, 3), None);
+        assert_eq!(cell_index(2.999_999_9, 3), Some(2));
+        assert_eq!(cell_index(1e300, 3), None);
+        assert_eq!(cell_index(-0.0, 3), Some(0));
     }
 }

@@ -85,8 +85,9 @@ impl WallCache {
         let (Some(w), Some(&(first, (ns, nz)))) = (scene.walls.get(wi), self.first.get(wi)) else {
             return (Lookup::NONE, &[]);
         };
-        let is = ((s / TILE_M).max(0.0) as usize).min(ns - 1);
-        let iz = ((z / TILE_M).max(0.0) as usize).min(nz - 1);
+        // Through `i32`: far fewer instructions than converting to `usize`.
+        let is = ((s / TILE_M).max(0.0) as i32 as usize).min(ns - 1);
+        let iz = ((z / TILE_M).max(0.0) as i32 as usize).min(nz - 1);
         let (s0, z0) = (is as f64 * TILE_M, iz as f64 * TILE_M);
         let index = first + (usize::from(!left) * ns + is) * nz + iz;
         if self.tiles.get(index).is_some_and(Option::is_none) {
