@@ -154,6 +154,8 @@ pub fn render(
             ]
         }
     };
+    // The crossings of the current ray, out of the scratch while the rays use it.
+    let mut hits = std::mem::take(&mut scratch.hits);
     for u in 0..w {
         let xn = (u as f64 - cam.cx) / cam.fx;
         let mut column: Option<(f64, [f64; 2])> = None;
@@ -170,13 +172,13 @@ pub fn render(
                 continue;
             }
             if !(level && column.is_some()) {
+                scratch.hits = std::mem::take(&mut hits);
                 scene.collect_hits([c[0], c[1]], u2, MAX_RANGE_M, scratch);
+                hits = std::mem::take(&mut scratch.hits);
                 column = Some((hn, u2));
             }
-            let hits = std::mem::take(&mut scratch.hits);
             let k = d[2] / hn;
             let found = first_surface(scene, &hits, c[2], k);
-            scratch.hits = hits;
             let Some((rh, surf)) = found else { continue };
             let t = rh / hn;
             let p = [c[0] + t * d[0], c[1] + t * d[1], c[2] + t * d[2]];
@@ -199,17 +201,20 @@ pub fn render(
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
+    scratch.hits = hits;
     scratch.floor_cache = caches.floor;
     scratch.wall_cache = caches.walls;
     keep_visible_shadows(&mut view.shadow, &irradiance, w, h);
     view
 }
 
-/// `(c.clamp(0, 1) · 255).round()` as a byte: y + 0.5 is exact in f64, so truncating it
-/// rounds half up like `round` does for non-negative values, without a libm call.
+/// `(c.clamp(0, 1) · 255).round()` as a byte, without a libm call: truncating y + 0.5 rounds
+/// half up like `round` does for non-negative values. In f32 the sum may round, but never
+/// across a whole number (they are exact up to 2²⁴), so the truncation is the same.
+#[inline]
 fn to_byte(c: f32) -> u8 {
     let y = c.clamp(0.0, 1.0) * 255.0;
-    (f64::from(y) + 0.5) as u8
+    (y + 0.5) as u8
 }
 
 /// The light lattices of the floor and the walls, taken out of the scratch for a frame.

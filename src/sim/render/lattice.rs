@@ -159,8 +159,9 @@ impl Default for Tile {
 
 impl Tile {
     /// What the lattice gives the point at (u, v) in lattice units within the tile, for a
-    /// tile with `slots` lamps. `point(a, b)` works out a missing lattice point.
-    #[inline]
+    /// tile with `slots` lamps. `point(a, b)` works out a missing lattice point. Inlined: it
+    /// runs for most floor and wall pixels.
+    #[inline(always)]
     pub fn lookup(
         &mut self,
         u: f64,
@@ -185,8 +186,8 @@ impl Tile {
             a.word == b.word && a.word == c.word && a.word == d.word && slots <= MAX_SLOTS;
         let light = all_agree.then(|| {
             let (fu, fv) = (
-                (u - ia as f64).clamp(0.0, 1.0),
-                (v - ib as f64).clamp(0.0, 1.0),
+                (u - f64::from(ia as u32)).clamp(0.0, 1.0),
+                (v - f64::from(ib as u32)).clamp(0.0, 1.0),
             );
             let at = |j: usize| {
                 let lo = f64::from(a.light[j]) * (1.0 - fu) + f64::from(b.light[j]) * fu;

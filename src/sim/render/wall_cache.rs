@@ -88,7 +88,8 @@ impl WallCache {
         // Through `i32`: far fewer instructions than converting to `usize`.
         let is = ((s / TILE_M).max(0.0) as i32 as usize).min(ns - 1);
         let iz = ((z / TILE_M).max(0.0) as i32 as usize).min(nz - 1);
-        let (s0, z0) = (is as f64 * TILE_M, iz as f64 * TILE_M);
+        // Tile indices are small: through u32, the conversion to f64 is one instruction.
+        let (s0, z0) = (f64::from(is as u32) * TILE_M, f64::from(iz as u32) * TILE_M);
         let index = first + (usize::from(!left) * ns + is) * nz + iz;
         if self.tiles.get(index).is_some_and(Option::is_none) {
             if self.used >= MAX_TILES {
