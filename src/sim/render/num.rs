@@ -4,14 +4,17 @@
 /// Largest magnitude below which an `f64` may have a fractional part worth truncating.
 const EXACT_LIMIT: f64 = 4.5e15;
 
-/// `x.floor()`, bit for bit except that −0.0 floors to +0.0.
+/// `x.floor()` (bit for bit except that −0.0 floors to +0.0) and `x.floor() as i64`, from one
+/// conversion (each `as i64` is a conversion with saturation fix-ups).
 #[inline]
-pub fn floor(x: f64) -> f64 {
+pub fn floor_int(x: f64) -> (f64, i64) {
     if x.abs() < EXACT_LIMIT {
-        let t = x as i64 as f64;
-        if t > x { t - 1.0 } else { t }
+        let i = x as i64;
+        let t = i as f64;
+        if t > x { (t - 1.0, i - 1) } else { (t, i) }
     } else {
-        x.floor()
+        let f = x.floor();
+        (f, f as i64)
     }
 }
 
@@ -74,9 +77,21 @@ mod tests {
             1e17,
             -1e17,
         ] {
-            assert_eq!(floor(x), x.floor(), "{x}");
+            assert_eq!(floor_int(x).0, x.floor(), "{x}");
         }
-        assert!(floor(f64::NAN).is_nan());
+        assert!(floor_int(f64::NAN).0.is_nan());
+    }
+
+    #[test]
+    fn floor_int_matches_floor_and_the_cast() {
+        for x in [
+            -3.5, -3.0, -0.25, -0.0, 0.0, 0.25, 2.5, 1e15, -1e15, 1e17, -1e17, 1e300,
+        ] {
+            let (f, i) = floor_int(x);
+            assert_eq!(f, x.floor(), "{x}");
+            assert_eq!(i, x.floor() as i64, "{x}");
+        }
+        assert_eq!(floor_int(f64::NAN).1, 0);
     }
 
     #[test]

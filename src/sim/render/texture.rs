@@ -1,7 +1,7 @@
 //! Materials compiled for rendering, and their procedural patterns (tiles, paint noise,
 //! stripes, text) evaluated at surface coordinates in metres.
 
-use super::num::{floor, powi};
+use super::num::{floor_int, powi};
 use crate::sim::noise::mix64;
 use crate::sim::world::{Material, Pattern};
 
@@ -137,10 +137,9 @@ impl TextureMemo {
 
 /// Smooth value noise in [0, 1).
 fn value_noise(x: f64, y: f64, salt: u64, memo: &mut TextureMemo) -> f32 {
-    let (fx, fy) = (floor(x), floor(y));
+    let ((fx, ix), (fy, iy)) = (floor_int(x), floor_int(y));
     let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
-    let (ix, iy) = (fx as i64, fy as i64);
     let [a, b, c, d] = memo.corners(ix, iy, salt);
     let top = a + (b - a) * sx;
     let bot = c + (d - c) * sx;
@@ -177,17 +176,17 @@ impl MaterialR {
                 jitter,
             } => {
                 let (gu, gv) = (u / size, v / size);
-                let (iu, iv) = (floor(gu), floor(gv));
+                let ((iu, cu), (iv, cv)) = (floor_int(gu), floor_int(gv));
                 let (fu, fv) = (gu - iu, gv - iv);
                 if fu < g || fv < g || fu > 1.0 - g || fv > 1.0 - g {
                     grout
                 } else {
-                    let j = memo.cell(iu as i64, iv as i64, salt) * 2.0 - 1.0;
+                    let j = memo.cell(cu, cv, salt) * 2.0 - 1.0;
                     scale(self.albedo, 1.0 + jitter * j)
                 }
             }
             PatternR::Stripes { height, color2 } => {
-                if floor(v / height) as i64 % 2 == 0 {
+                if floor_int(v / height).1 % 2 == 0 {
                     self.albedo
                 } else {
                     color2
@@ -195,9 +194,9 @@ impl MaterialR {
             }
             PatternR::Text { ink, line } => {
                 let row = v / line;
-                let row_i = floor(row);
-                let in_line = row - row_i < 0.55;
-                let word = memo.cell(floor(u / (line * 1.6)) as i64, row_i as i64, salt);
+                let (row_f, row_i) = floor_int(row);
+                let in_line = row - row_f < 0.55;
+                let word = memo.cell(floor_int(u / (line * 1.6)).1, row_i, salt);
                 if in_line && word > 0.35 {
                     ink
                 } else {
