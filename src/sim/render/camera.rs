@@ -128,6 +128,7 @@ pub fn render(
     let mut irradiance = vec![0f32; w * h];
     let lights = Lights::from(lighting);
     scratch.lamp_memo.begin_frame();
+    scratch.sun_memo.begin_frame();
     let mut caches = Caches {
         floor: std::mem::take(&mut scratch.floor_cache),
         walls: std::mem::take(&mut scratch.wall_cache),
@@ -138,9 +139,9 @@ pub fn render(
     let m = r.matrix();
     let c = [pose.translation.x, pose.translation.y, pose.translation.z];
     let level = m[(0, 1)].abs() < 1e-12 && m[(1, 1)].abs() < 1e-12;
-    let dir = |u: usize, v: usize| -> [f64; 3] {
-        let xn = (u as f64 - cam.cx) / cam.fx;
-        let yn = (v as f64 - cam.cy) / cam.fy;
+    // Per column and per row, the normalised image coordinates (no division per pixel).
+    let rows: Vec<f64> = (0..h).map(|v| (v as f64 - cam.cy) / cam.fy).collect();
+    let dir = |xn: f64, yn: f64| -> [f64; 3] {
         let z = m[(2, 0)] * xn + m[(2, 1)] * yn + m[(2, 2)];
         if level {
             // The horizontal part of a level camera's ray depends on the column only.
@@ -153,10 +154,13 @@ pub fn render(
             ]
         }
     };
+    // The crossings of the current ray, out of the scratch while the rays use it.
+    let mut hits = std::mem::take(&mut scratch.hits);
     for u in 0..w {
+        let xn = (u as f64 - cam.cx) / cam.fx;
         let mut column: Option<(f64, [f64; 2])> = None;
-        for v in 0..h {
-            let d = dir(u, v);
+        for (v, &yn) in rows.iter().enumerate() {
+            let d = dir(xn, yn);
             let (hn, u2) = match column {
                 Some(ready) if level => ready,
                 _ => {
@@ -168,13 +172,13 @@ pub fn render(
                 continue;
             }
             if !(level && column.is_some()) {
+                scratch.hits = std::mem::take(&mut hits);
                 scene.collect_hits([c[0], c[1]], u2, MAX_RANGE_M, scratch);
+                hits = std::mem::take(&mut scratch.hits);
                 column = Some((hn, u2));
             }
-            let hits = std::mem::take(&mut scratch.hits);
             let k = d[2] / hn;
             let found = first_surface(scene, &hits, c[2], k);
-            scratch.hits = hits;
             let Some((rh, surf)) = found else { continue };
             let t = rh / hn;
             let p = [c[0] + t * d[0], c[1] + t * d[1], c[2] + t * d[2]];
@@ -188,25 +192,29 @@ pub fn render(
                 view.depth_m[idx] = t as f32;
             }
             view.cos_incidence[idx] = cos.abs() as f32;
-            for ch in 0..3 {
-                view.rgb[idx * 3 + ch] = to_byte(shade_out.rgb[ch]);
+            let rgb = shade_out.rgb;
+            if let Some(px) = view.rgb.get_mut(idx * 3..idx * 3 + 3) {
+                px.copy_from_slice(&[to_byte(rgb[0]), to_byte(rgb[1]), to_byte(rgb[2])]);
             }
             view.shadow[idx] = if shade_out.shadow { 255 } else { 0 };
             irradiance[idx] = shade_out.irradiance;
             view.highlight[idx] = if shade_out.highlight { 255 } else { 0 };
         }
     }
+    scratch.hits = hits;
     scratch.floor_cache = caches.floor;
     scratch.wall_cache = caches.walls;
     keep_visible_shadows(&mut view.shadow, &irradiance, w, h);
     view
 }
 
-/// `(c.clamp(0, 1) · 255).round()` as a byte: y + 0.5 is exact in f64, so truncating it
-/// rounds half up like `round` does for non-negative values, without a libm call.
+/// `(c.clamp(0, 1) · 255).round()` as a byte, without a libm call: truncating y + 0.5 rounds
+/// half up like `round` does for non-negative values. In f32 the sum may round, but never
+/// across a whole number (they are exact up to 2²⁴), so the truncation is the same.
+#[inline]
 fn to_byte(c: f32) -> u8 {
     let y = c.clamp(0.0, 1.0) * 255.0;
-    (f64::from(y) + 0.5) as u8
+    (y + 0.5) as u8
 }
 
 /// The light lattices of the floor and the walls, taken out of the scratch for a frame.

@@ -4,21 +4,27 @@
 /// Largest magnitude below which an `f64` may have a fractional part worth truncating.
 const EXACT_LIMIT: f64 = 4.5e15;
 
-/// `x.floor()`, bit for bit except that −0.0 floors to +0.0.
+/// `x.floor()` (bit for bit except that −0.0 floors to +0.0) and `x.floor() as i64`, from one
+/// conversion (each `as i64` is a conversion with saturation fix-ups).
 #[inline]
-pub fn floor(x: f64) -> f64 {
+pub fn floor_int(x: f64) -> (f64, i64) {
     if x.abs() < EXACT_LIMIT {
-        let t = x as i64 as f64;
-        if t > x { t - 1.0 } else { t }
+        let i = x as i64;
+        let t = i as f64;
+        if t > x { (t - 1.0, i - 1) } else { (t, i) }
     } else {
-        x.floor()
+        let f = x.floor();
+        (f, f as i64)
     }
 }
 
-/// The cell `floor(v)` of a coordinate in cell units, if it lies in `0..n`.
+/// The cell `floor(v)` of a coordinate in cell units, if it lies in `0..n` (`n` below 2³¹).
+/// Converts through `i32` and compares integers: the unsigned conversions both ways take a
+/// dozen instructions each on x86-64, and from 0 on truncation is the floor.
 #[inline]
 pub fn cell_index(v: f64, n: usize) -> Option<usize> {
-    (v >= 0.0 && v < n as f64).then_some(v as usize)
+    let i = v as i32 as usize;
+    (v >= 0.0 && i < n).then_some(i)
 }
 
 /// `x.powi(n)` by the same square-and-multiply sequence as the runtime's `__powidf2`, so bit
@@ -71,9 +77,21 @@ mod tests {
             1e17,
             -1e17,
         ] {
-            assert_eq!(floor(x), x.floor(), "{x}");
+            assert_eq!(floor_int(x).0, x.floor(), "{x}");
         }
-        assert!(floor(f64::NAN).is_nan());
+        assert!(floor_int(f64::NAN).0.is_nan());
+    }
+
+    #[test]
+    fn floor_int_matches_floor_and_the_cast() {
+        for x in [
+            -3.5, -3.0, -0.25, -0.0, 0.0, 0.25, 2.5, 1e15, -1e15, 1e17, -1e17, 1e300,
+        ] {
+            let (f, i) = floor_int(x);
+            assert_eq!(f, x.floor(), "{x}");
+            assert_eq!(i, x.floor() as i64, "{x}");
+        }
+        assert_eq!(floor_int(f64::NAN).1, 0);
     }
 
     #[test]
@@ -83,5 +101,8 @@ mod tests {
         assert_eq!(cell_index(-0.1, 3), None);
         assert_eq!(cell_index(0.0, 3), Some(0));
         assert_eq!(cell_index(f64::NAN, 3), None);
+        assert_eq!(cell_index(2.999_999_9, 3), Some(2));
+        assert_eq!(cell_index(1e300, 3), None);
+        assert_eq!(cell_index(-0.0, 3), Some(0));
     }
 }
