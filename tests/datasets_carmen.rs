@@ -71,6 +71,29 @@ fn bundled_logs_match_the_data_readme() {
     }
 }
 
+/// Real time is the recording's: intel is timed by its scan index (one second a scan, 909 s)
+/// but was recorded over 2651 s; csail's timestamps are too coarse to say.
+#[test]
+fn the_duration_is_the_recording_s_where_its_timestamps_tell_it() {
+    let intel = CarmenLog::open(&log_path("intel")).unwrap().info();
+    assert!(
+        (intel.duration_s - 2650.863).abs() < 1e-3,
+        "{}",
+        intel.duration_s
+    );
+    assert!(
+        intel
+            .notes
+            .iter()
+            .any(|n| n.starts_with("recorded over 2650.9 s"))
+    );
+    let csail = CarmenLog::open(&log_path("csail")).unwrap().info();
+    assert_eq!(csail.duration_s, 405.0);
+    let aces = CarmenLog::open(&log_path("aces")).unwrap();
+    let stamps = aces.stamps();
+    assert_eq!(aces.info().duration_s, stamps[stamps.len() - 1] - stamps[0]);
+}
+
 #[test]
 fn a_truncated_gzip_log_is_an_error() {
     let bytes = std::fs::read(log_path("edmonton")).unwrap();

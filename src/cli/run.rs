@@ -255,7 +255,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     report.insert("preset".into(), json!(args.preset));
     report.insert("frames".into(), json!(frames));
     report.insert("keyframes".into(), json!(session.keyframes().len()));
-    let duration = last_stamp - first_stamp.unwrap_or(last_stamp);
+    // Real time is the recording's own length: a CARMEN log timed by its scan index (intel)
+    // still says how long it was recorded over.
+    let duration = if info.duration_s > 0.0 {
+        info.duration_s
+    } else {
+        last_stamp - first_stamp.unwrap_or(last_stamp)
+    };
     report.insert("fps".into(), json!(frames as f64 / wall_s.max(1e-9)));
     report.insert("wall_s".into(), json!(wall_s));
     report.insert(

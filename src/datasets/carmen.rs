@@ -38,6 +38,8 @@ pub struct CarmenLog {
     sensors: SensorConfig,
     scans: Vec<Scan>,
     stamps: Vec<f64>,
+    /// How long the recording lasted by its own clock, when its timestamps can tell.
+    recorded_s: Option<f64>,
     odometry: RawOdometry,
     reference: Vec<Pose2>,
     time_source: TimeSource,
@@ -197,6 +199,7 @@ impl CarmenLog {
             timestamps.push(l.laser.timestamp);
         }
         let (stamps, time_source) = scan_times(&timestamps);
+        let recorded_s = recorded_span_s(&timestamps);
 
         let steps = c.events.iter().filter_map(|e| match e {
             Event::Odom(p) => Some(Step::Odom(*p)),
@@ -210,6 +213,7 @@ impl CarmenLog {
             sensors,
             scans,
             stamps,
+            recorded_s,
             odometry,
             reference,
             time_source,
@@ -332,6 +336,11 @@ impl CarmenLog {
                 list.join(", ")
             )
         });
+        if let (TimeSource::ScanIndex, Some(span)) = (self.time_source, self.recorded_s) {
+            notes.push(format!(
+                "recorded over {span:.1} s by the timestamps: that is the duration (and what real time means)"
+            ));
+        }
         if self.odometry.start_without_odometry {
             notes.push("no ODOM line before the first scan: odometry starts at the origin".into());
         }
@@ -352,7 +361,9 @@ impl CarmenLog {
         DatasetInfo {
             kind: "carmen".into(),
             frames: self.len(),
-            duration_s: self.stamps.last().unwrap_or(&0.0) - self.stamps.first().unwrap_or(&0.0),
+            duration_s: self.recorded_s.unwrap_or_else(|| {
+                self.stamps.last().unwrap_or(&0.0) - self.stamps.first().unwrap_or(&0.0)
+            }),
             sensors: vec![
                 format!(
                     "lidar: {} beams ({kind_name}), {:.2}° to {:.2}° step {}°",
@@ -404,6 +415,21 @@ fn scan_times(timestamps: &[f64]) -> (Vec<f64>, TimeSource) {
             TimeSource::ScanIndex,
         )
     }
+}
+
+/// The recording's length by its timestamps, when they can tell it: all > 0, at most 1 % of
+/// steps backwards and at least 99 % of them distinct (intel's clock steps back 0.1 s four
+/// times in 909 scans; csail's are printed to 10⁴ s and say nothing).
+fn recorded_span_s(timestamps: &[f64]) -> Option<f64> {
+    let (first, last) = (*timestamps.first()?, *timestamps.last()?);
+    let steps = timestamps.len().saturating_sub(1).max(1) as f64;
+    let backwards = timestamps.windows(2).filter(|w| w[1] < w[0]).count() as f64;
+    let repeated = timestamps.windows(2).filter(|w| w[1] == w[0]).count() as f64;
+    let usable = timestamps.iter().all(|&t| t > 0.0 && t.is_finite())
+        && backwards <= 0.01 * steps
+        && repeated <= 0.01 * steps
+        && last > first;
+    usable.then_some(last - first)
 }
 
 #[cfg(test)]
@@ -496,6 +522,19 @@ SOMETHINGNEW 1 2 3
         );
         assert_eq!(scan_times(&[0.0, 1.0]).1, TimeSource::ScanIndex);
         assert_eq!(scan_times(&[2.0, 1.0]).1, TimeSource::ScanIndex);
+    }
+
+    #[test]
+    fn the_recording_lasts_as_its_timestamps_say_unless_they_cannot_tell() {
+        let mut clock: Vec<f64> = (0..200).map(|k| 30.0 + 3.0 * f64::from(k)).collect();
+        clock[100] = clock[99] - 0.1;
+        assert_eq!(recorded_span_s(&clock), Some(597.0));
+        clock[50] = clock[49] - 0.1;
+        clock[150] = clock[149] - 0.1;
+        assert_eq!(recorded_span_s(&clock), None);
+        assert_eq!(recorded_span_s(&[1.13486e9; 40]), None);
+        assert_eq!(recorded_span_s(&[0.0, 1.0, 2.0]), None);
+        assert_eq!(recorded_span_s(&[]), None);
     }
 
     proptest::proptest! {

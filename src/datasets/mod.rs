@@ -50,7 +50,8 @@ pub struct DatasetInfo {
     /// `carmen`, `tum`, `sim`.
     pub kind: String,
     pub frames: usize,
-    /// Time from the first frame to the last, in seconds.
+    /// How long the recording lasted, in seconds: from the first frame to the last by the
+    /// recorder's clock, even where the frame times stand in for a clock that cannot be used.
     pub duration_s: f64,
     /// One line per sensor stream.
     pub sensors: Vec<String>,
