@@ -5,10 +5,12 @@
 //! loop closure is down-weighted instead of bending the whole graph.
 
 mod block_cholesky;
+mod odometry_chain;
 
 use crate::geometry::{Pose2, wrap_angle};
 use block_cholesky::{BlockMatrix, Symbolic};
 use nalgebra::{Matrix3, Vector3};
+use odometry_chain::OdometryChain;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -293,12 +295,7 @@ impl PoseGraph {
     /// with odometry up to the odometry's own drift scores ≈ 3, a wrong one far more. Edges
     /// without a chain of consecutive odometry edges (and non-loop edges) get `None`.
     fn loop_consistency(&self) -> Vec<Option<f64>> {
-        let mut odo: Vec<Option<&Edge>> = vec![None; self.nodes.len()];
-        for e in &self.edges {
-            if e.kind == EdgeKind::Odometry && e.to == e.from + 1 && odo[e.from].is_none() {
-                odo[e.from] = Some(e);
-            }
-        }
+        let chain = OdometryChain::new(self);
         self.edges
             .iter()
             .map(|e| {
@@ -306,28 +303,7 @@ impl PoseGraph {
                     return None;
                 }
                 let (lo, hi) = (e.from.min(e.to), e.from.max(e.to));
-                let mut t = Pose2::identity();
-                let mut cov = Matrix3::zeros();
-                for z in &odo[lo..hi] {
-                    let z = (*z)?;
-                    let zc = z.information.try_inverse()?;
-                    let (s, c) = t.theta.sin_cos();
-                    let (dx, dy) = (z.measurement.x, z.measurement.y);
-                    let j1 = Matrix3::new(
-                        1.0,
-                        0.0,
-                        -s * dx - c * dy,
-                        0.0,
-                        1.0,
-                        c * dx - s * dy,
-                        0.0,
-                        0.0,
-                        1.0,
-                    );
-                    let j2 = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-                    cov = j1 * cov * j1.transpose() + j2 * zc * j2.transpose();
-                    t = t.compose(&z.measurement);
-                }
+                let (t, cov) = chain.between(lo, hi)?;
                 // The chain's prediction of the edge, in the edge's direction.
                 let (pred, cov) = if e.from == lo {
                     (t, cov)
