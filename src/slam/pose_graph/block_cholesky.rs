@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use std::cmp::Reverse;
-use std::collections::{BTreeSet, BinaryHeap};
+use std::collections::BinaryHeap;
 
 /// The elimination order and the filled column patterns, reusable while the graph's edges stay.
 #[derive(Debug, Clone)]
@@ -17,16 +17,53 @@ pub(crate) struct Symbolic {
     pattern: Vec<Vec<usize>>,
 }
 
+/// The sorted union of `a` without `skip_a` and `b` without `skip_b` (both sorted, distinct).
+fn merge_without(a: &[usize], skip_a: usize, b: &[usize], skip_b: usize) -> Vec<usize> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    loop {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) if x == y => {
+                i += 1;
+                j += 1;
+                x
+            }
+            (Some(&x), Some(&y)) if x < y => {
+                i += 1;
+                x
+            }
+            (Some(&x), None) => {
+                i += 1;
+                x
+            }
+            (_, Some(&y)) => {
+                j += 1;
+                y
+            }
+            (None, None) => break,
+        };
+        if next != skip_a && next != skip_b {
+            out.push(next);
+        }
+    }
+    out
+}
+
 impl Symbolic {
     /// Minimum-degree ordering (ties broken by the lowest index) of `n` blocks with the given
     /// off-diagonal couplings; also records each eliminated block's remaining neighbours.
     pub(crate) fn new(n: usize, couplings: &[(usize, usize)]) -> Self {
-        let mut adj: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
+        // Sorted neighbour lists: eliminating a block merges its list into each neighbour's.
+        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
         for &(a, b) in couplings {
             if a != b {
-                adj[a].insert(b);
-                adj[b].insert(a);
+                adj[a].push(b);
+                adj[b].push(a);
             }
+        }
+        for list in &mut adj {
+            list.sort_unstable();
+            list.dedup();
         }
         let mut heap: BinaryHeap<Reverse<(usize, usize)>> =
             (0..n).map(|v| Reverse((adj[v].len(), v))).collect();
@@ -38,20 +75,13 @@ impl Symbolic {
                 continue;
             }
             done[v] = true;
-            let nb: Vec<usize> = adj[v].iter().copied().collect();
+            let nb = std::mem::take(&mut adj[v]);
             for &a in &nb {
-                adj[a].remove(&v);
-            }
-            for (i, &a) in nb.iter().enumerate() {
-                for &b in &nb[i + 1..] {
-                    adj[a].insert(b);
-                    adj[b].insert(a);
-                }
-            }
-            for &a in &nb {
+                // a's neighbours become its old ones but v, joined by v's others (the fill).
+                let merged = merge_without(&adj[a], v, &nb, a);
+                adj[a] = merged;
                 heap.push(Reverse((adj[a].len(), a)));
             }
-            adj[v].clear();
             order.push(v);
             neighbours_at_elimination.push(nb);
         }
@@ -187,6 +217,16 @@ impl<'a> BlockMatrix<'a> {
 mod tests {
     use super::*;
     use nalgebra::DMatrix;
+
+    #[test]
+    fn eliminating_a_block_joins_its_neighbours_lists() {
+        assert_eq!(
+            merge_without(&[1, 4, 7, 9], 4, &[2, 3, 7, 9, 12], 3),
+            vec![1, 2, 7, 9, 12]
+        );
+        assert_eq!(merge_without(&[5], 5, &[], 0), Vec::<usize>::new());
+        assert_eq!(merge_without(&[], 0, &[0, 8], 0), vec![8]);
+    }
 
     #[test]
     fn matches_a_dense_solve_on_a_loop_with_chords() {
