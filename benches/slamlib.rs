@@ -2,7 +2,7 @@
 //! CARMEN intel scans, 1 m / 20° wrong guess), the pose graph (1000 nodes with loops), and the
 //! whole engine per frame (500 particles, 541-beam scans, on a map it has built).
 
-use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
 use dikslam::datasets::CarmenLog;
 use dikslam::geometry::Pose2;
 use dikslam::sensors::{Frame, LidarConfig, Odometry, Scan};
@@ -15,6 +15,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 /// A 541-beam scan over 270° of an 8×6 m room with two pillars, from `pose`.
 fn room_scan(pose: &Pose2) -> Scan {
@@ -198,34 +199,53 @@ fn lap_frame(k: usize) -> Frame {
     }
 }
 
-fn bench_session(c: &mut Criterion) {
+/// Frames measured after each warm-up: laps four and five of the room.
+const MEASURED_FRAMES: usize = 240;
+
+/// A session that has driven three laps, so the map, the keyframes and the pose graph exist.
+fn warmed_session() -> Option<Session> {
     let mut cfg = SessionConfig::default();
     cfg.sensors.lidar = Some(LidarConfig::default());
     cfg.mcl.particles = 500;
-    let Ok(mut session) = Session::new(cfg) else {
-        eprintln!("bench_session: the session configuration was refused");
-        return;
-    };
-    // Three laps first, so the map, the keyframes and the pose graph exist.
+    let mut session = Session::new(cfg).ok()?;
     for k in 0..360 {
-        if let Err(e) = session.process(lap_frame(k)) {
-            eprintln!("bench_session: warm-up frame {k} refused: {e}");
-            return;
-        }
+        session.process(lap_frame(k)).ok()?;
     }
-    let mut k = 360;
-    // The frame is made outside the timed part; the run continues lap after lap.
+    Some(session)
+}
+
+fn bench_session(c: &mut Criterion) {
+    if warmed_session().is_none() {
+        eprintln!("bench_session: the session refused its configuration or a warm-up frame");
+        return;
+    }
+    // Every sample times the same frames from the same state (a fresh warm-up each
+    // MEASURED_FRAMES, untimed): a session run on and on would grow its graph with the
+    // iteration count criterion picks, and time a different workload each run.
     c.bench_function(
         "Session::process per frame, 500 particles, 541 beams, mapped room",
         |b| {
-            b.iter_batched(
-                || {
-                    k += 1;
-                    lap_frame(k - 1)
-                },
-                |frame| session.process(black_box(frame)),
-                BatchSize::SmallInput,
-            )
+            b.iter_custom(|iters| {
+                let mut elapsed = Duration::ZERO;
+                let mut done = 0;
+                while done < iters {
+                    let Some(mut session) = warmed_session() else {
+                        return elapsed;
+                    };
+                    for k in 360..360 + MEASURED_FRAMES {
+                        if done == iters {
+                            break;
+                        }
+                        let frame = lap_frame(k);
+                        let start = Instant::now();
+                        let result = session.process(black_box(frame));
+                        elapsed += start.elapsed();
+                        black_box(result.is_ok());
+                        done += 1;
+                    }
+                }
+                elapsed
+            })
         },
     );
 }
