@@ -50,8 +50,8 @@ pub struct DatasetInfo {
     /// `carmen`, `tum`, `sim`.
     pub kind: String,
     pub frames: usize,
-    /// How long the recording lasted, in seconds: from the first frame to the last by the
-    /// recorder's clock, even where the frame times stand in for a clock that cannot be used.
+    /// How long the recording lasted, in seconds: by the recorder's clock where its timestamps
+    /// tell it (even when the frames are timed otherwise), else from the first frame to the last.
     pub duration_s: f64,
     /// One line per sensor stream.
     pub sensors: Vec<String>,
