@@ -1,5 +1,5 @@
 //! The engine's headline numbers on the simulator's scenarios, seeded so they cannot flake:
-//! lidar and odometry only at 1 Hz (the camera is not rendered), in process. `dikslam run` on a
+//! lidar and odometry at 1 Hz, in process, and the 320×240 camera where a test asks for it. `dikslam run` on a
 //! `dikslam sim` folder gives the full-rate and RGB-D numbers (README, "Accuracy").
 
 use dikslam::eval::{
@@ -60,6 +60,19 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioSco
 #[test]
 fn static_route_is_mapped_to_a_few_centimetres_without_false_kidnaps() {
     let s = run(ScenarioKind::Static, 3, "dik", false);
+    assert!(s.ate_rmse_m < 0.05, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+}
+
+/// The illumination scenario (+10 % photometric noise) with the camera: its noisy images feed
+/// place recognition (image signatures), and must neither raise a false kidnap nor cost accuracy.
+#[test]
+fn noisy_light_costs_no_accuracy_and_raises_no_false_kidnap() {
+    let s = run(ScenarioKind::Illumination, 3, "dik", true);
+    eprintln!(
+        "illumination +10 %: ATE {:.4}, {:?}",
+        s.ate_rmse_m, s.kidnaps
+    );
     assert!(s.ate_rmse_m < 0.05, "ATE {}", s.ate_rmse_m);
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
