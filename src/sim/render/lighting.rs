@@ -221,12 +221,7 @@ pub fn lamp_path_indexed(scene: &Scene, li: usize, p: [f64; 3], scratch: &mut Sc
         if h.r_out < 0.0 || h.r_in > rh {
             continue;
         }
-        spans.push(Span {
-            prim,
-            r_in: h.r_in,
-            r_out: h.r_out,
-            s: h.s,
-        });
+        spans.push(Span::of(&h));
     }
     judge_spans(scene, spans, p[2], k, rh)
 }
@@ -265,7 +260,7 @@ pub fn sun_path(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scratch)
             return walk.goes_on(r_exit);
         };
         if h.r_in <= r_max {
-            walk.cross(scene, h.prim, h.r_in, h.r_out, h.s, p[2], k, r_max);
+            walk.cross(scene, &Span::of(h), p[2], k, r_max);
         }
         true
     });
@@ -291,7 +286,7 @@ pub fn sun_path_memo(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scr
         match *step {
             SunStep::Hit(sp) => {
                 if sp.r_in <= r_max {
-                    walk.cross(scene, sp.prim, sp.r_in, sp.r_out, sp.s, p[2], sun.k, r_max);
+                    walk.cross(scene, &sp, p[2], sun.k, r_max);
                 }
             }
             SunStep::CellEnd(r) => {
@@ -322,12 +317,7 @@ fn record_sun_walk(scene: &Scene, p: [f64; 3], sun: &SunRay, scratch: &mut Scrat
         {
             exit = exit.min(h.r_in);
         }
-        steps.push(SunStep::Hit(Span {
-            prim: h.prim,
-            r_in: h.r_in,
-            r_out: h.r_out,
-            s: h.s,
-        }));
+        steps.push(SunStep::Hit(Span::of(h)));
         true
     });
     scratch.sun_memo.steps = steps;
@@ -356,20 +346,15 @@ impl SunWalk {
         self.exit.is_none_or(|(r, _)| r > r_exit)
     }
 
-    /// Takes in a crossing of `prim` (entry, exit, wall coordinate) by the ray rising from
-    /// height `z0` by `k` per horizontal metre up to `r_max`.
-    #[allow(clippy::too_many_arguments)]
-    fn cross(
-        &mut self,
-        scene: &Scene,
-        prim: Prim,
-        r_in: f64,
-        r_out: f64,
-        s: f64,
-        z0: f64,
-        k: f64,
-        r_max: f64,
-    ) {
+    /// Takes in a crossing by the ray rising from height `z0` by `k` per horizontal metre up
+    /// to `r_max`.
+    fn cross(&mut self, scene: &Scene, span: &Span, z0: f64, k: f64, r_max: f64) {
+        let Span {
+            prim,
+            r_in,
+            r_out,
+            s,
+        } = *span;
         match prim {
             Prim::Wall(i) => {
                 let w = &scene.walls[i as usize];

@@ -3,7 +3,7 @@
 //! each lamp's 2-D crossings, and the sun ray's walk over the grid, are found once and every
 //! point only redoes the height tests.
 
-use super::scene::Prim;
+use super::scene::{Hit2, Prim};
 
 /// Where a shadow ray's 2-D path crosses one candidate occluder, in candidate order.
 #[derive(Debug, Clone, Copy)]
@@ -13,6 +13,18 @@ pub struct Span {
     pub r_out: f64,
     /// Wall coordinate at entry (walls only).
     pub s: f64,
+}
+
+impl Span {
+    /// The span of a 2-D crossing.
+    pub fn of(h: &Hit2) -> Self {
+        Self {
+            prim: h.prim,
+            r_in: h.r_in,
+            r_out: h.r_out,
+            s: h.s,
+        }
+    }
 }
 
 /// The crossings from one 2-D point to one lamp.
