@@ -146,6 +146,12 @@ pub struct PoseGraph {
     edges: Vec<Edge>,
 }
 
+/// Rotation of (x, y, θ) by θ about the z axis.
+fn rotation(theta: f64) -> Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
 /// The error of an edge, eᵢⱼ = t2v(z⁻¹ · (xᵢ⁻¹ · xⱼ)), and its Jacobians wrt xᵢ and xⱼ.
 fn edge_error(xi: &Pose2, xj: &Pose2, z: &Pose2) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
     let (si, ci) = xi.theta.sin_cos();
@@ -324,8 +330,7 @@ impl PoseGraph {
                     (t.inverse(), ji * cov * ji.transpose())
                 };
                 let (err, _, _) = edge_error(&Pose2::identity(), &pred, &e.measurement);
-                let (sz, cz) = e.measurement.theta.sin_cos();
-                let r = Matrix3::new(cz, sz, 0.0, -sz, cz, 0.0, 0.0, 0.0, 1.0);
+                let r = rotation(e.measurement.theta).transpose();
                 let combined = e.information.try_inverse()? + r * cov * r.transpose();
                 let inv = combined.try_inverse()?;
                 Some((err.transpose() * inv * err)[(0, 0)])

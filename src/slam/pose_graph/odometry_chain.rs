@@ -2,7 +2,7 @@
 //! covariance, so that the chain between any two nodes and its covariance cost O(1) each (a
 //! loop check per loop edge used to walk the whole chain between its nodes).
 
-use super::{EdgeKind, PoseGraph};
+use super::{EdgeKind, PoseGraph, rotation};
 use crate::geometry::Pose2;
 use nalgebra::{Matrix3, Vector3};
 
@@ -76,12 +76,6 @@ impl CovarianceSums {
 /// u(p) = (−p_y, p_x, 0): a unit turn about the origin moves point p by u(p).
 fn lever(p: &Pose2) -> Vector3<f64> {
     Vector3::new(-p.y, p.x, 0.0)
-}
-
-/// Rotation of (x, y, θ) by θ about the z axis.
-fn rotation(theta: f64) -> Matrix3<f64> {
-    let (s, c) = theta.sin_cos();
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// The odometry chain of a graph, composed from node 0.
