@@ -60,13 +60,14 @@ mod tests {
     }
 
     #[test]
-    fn floor_matches_the_library() {
+    fn floor_int_matches_floor_and_the_cast() {
         for x in [
             -3.5,
             -3.0,
             -2.999_999,
             -0.25,
             -1e-300,
+            -0.0,
             0.0,
             0.25,
             1.0,
@@ -76,22 +77,15 @@ mod tests {
             -1e15,
             1e17,
             -1e17,
-        ] {
-            assert_eq!(floor_int(x).0, x.floor(), "{x}");
-        }
-        assert!(floor_int(f64::NAN).0.is_nan());
-    }
-
-    #[test]
-    fn floor_int_matches_floor_and_the_cast() {
-        for x in [
-            -3.5, -3.0, -0.25, -0.0, 0.0, 0.25, 2.5, 1e15, -1e15, 1e17, -1e17, 1e300,
+            1e300,
         ] {
             let (f, i) = floor_int(x);
             assert_eq!(f, x.floor(), "{x}");
             assert_eq!(i, x.floor() as i64, "{x}");
         }
-        assert_eq!(floor_int(f64::NAN).1, 0);
+        let (f, i) = floor_int(f64::NAN);
+        assert!(f.is_nan());
+        assert_eq!(i, 0);
     }
 
     #[test]
