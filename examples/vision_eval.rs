@@ -10,7 +10,8 @@
 //!    frames of day 2 (other sun, moved objects, other start) at +5 % and +10 % noise; a query
 //!    is right when the reference is within 1 m and 30° of its true base pose. Filters on / off.
 //!
-//! Run: `cargo run --release --example vision_eval -- --step 12 --seed 1 [--filters cfg.json]`
+//! Run: `cargo run --release --example vision_eval -- --step 12 --seed 1 [--filters cfg.json]
+//! [--signature grey]`
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
@@ -19,7 +20,7 @@ use dikslam::geometry::{Pose2, wrap_angle};
 use dikslam::sensors::RgbImage;
 use dikslam::sim::{Resolution, Scenario, ScenarioKind, SimFrame, SimOptions, SimRun, SunSetting};
 use dikslam::vision::filters::{FilterConfig, filter_frame};
-use dikslam::vision::{Signature, SignatureConfig, dis};
+use dikslam::vision::{Signature, SignatureConfig, SignatureKind, dis};
 use std::time::Instant;
 
 #[derive(Parser, Debug)]
@@ -56,6 +57,9 @@ struct Args {
     /// defaults.
     #[arg(long)]
     filters: Option<std::path::PathBuf>,
+    /// Signature kind: log_colour (the default), grey (§11 as printed) or grey_raw.
+    #[arg(long, default_value = "log_colour")]
+    signature: String,
 }
 
 /// Pooled counts of one condition.
@@ -240,7 +244,10 @@ fn main() -> Result<()> {
         println!();
     }
     if !args.no_recall {
-        let sig = SignatureConfig::default();
+        let kind: SignatureKind = serde_json::from_value(serde_json::json!(args.signature))
+            .with_context(|| format!("unknown signature kind {}", args.signature))?;
+        let d = SignatureConfig::default();
+        let sig = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), kind)?;
         let (day1, _) = Scenario::sessions(&base)?;
         let kf = keyframes(&day1, args.keyframe_m);
         let refs = frames_at(&day1, &kf)?;
@@ -255,8 +262,9 @@ fn main() -> Result<()> {
             t0.elapsed().as_secs_f64()
         );
         println!(
-            "## Recall across lighting: {} references (day 1, sun 10 h, no noise), day 2 \
-             (sun 15 h, 6 objects moved) every {}th frame as queries\n",
+            "## Recall across lighting ({} signatures): {} references (day 1, sun 10 h, no \
+             noise), day 2 (sun 15 h, 6 objects moved) every {}th frame as queries\n",
+            args.signature,
             refs.len(),
             args.step
         );

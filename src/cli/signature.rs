@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::Args;
 use dikslam::sensors::{RgbImage, decode_rgb};
 use dikslam::vision::filters::{FilterConfig, filter_frame};
-use dikslam::vision::{Signature, SignatureConfig, dis, sim_abs};
+use dikslam::vision::{Signature, SignatureConfig, SignatureKind, dis, sim_abs};
 
 #[derive(Args)]
 pub struct SignatureArgs {
@@ -17,6 +17,10 @@ pub struct SignatureArgs {
     /// Run the shadow and highlight filters before taking the signatures.
     #[arg(long)]
     filtered: bool,
+    /// Signature kind: log_colour (each colour channel, in log, standardised), grey (§11 as
+    /// printed: grey level over its mean) or grey_raw (unnormalised).
+    #[arg(long, default_value = "log_colour")]
+    kind: String,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -33,7 +37,10 @@ fn load(path: &Path, filtered: bool) -> anyhow::Result<RgbImage> {
 }
 
 pub fn run(args: SignatureArgs) -> anyhow::Result<()> {
-    let cfg = SignatureConfig::default();
+    let kind: SignatureKind = serde_json::from_value(serde_json::json!(args.kind))
+        .map_err(|_| anyhow::anyhow!("unknown signature kind {:?}", args.kind))?;
+    let d = SignatureConfig::default();
+    let cfg = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), kind)?;
     let a = Signature::from_image(&load(&args.a, args.filtered)?, &cfg);
     let b = Signature::from_image(&load(&args.b, args.filtered)?, &cfg);
     let (d, s) = (dis(&a, &b), sim_abs(&a, &b));
@@ -44,7 +51,7 @@ pub fn run(args: SignatureArgs) -> anyhow::Result<()> {
     } else {
         outln!("Dis {d:.4}\nSim_abs {s:.1}")?;
         if a.is_blank() || b.is_blank() {
-            outln!("note: an image is too dark to have a signature")?;
+            outln!("note: an image is too dark or too flat to have a signature")?;
         }
     }
     Ok(())

@@ -4,4 +4,4 @@
 pub mod filters;
 pub mod signature;
 
-pub use signature::{Signature, SignatureConfig, SignatureError, dis, sim, sim_abs};
+pub use signature::{Signature, SignatureConfig, SignatureError, SignatureKind, dis, sim, sim_abs};

@@ -1,6 +1,7 @@
 //! Fourier signatures for place recognition (ALGORITHMS.md §11, after Ishiguro & Tsuji 1996):
-//! per horizontal band of the grey image, the magnitudes of the first DFT coefficients, which
-//! do not change under a circular shift of the row; compared by `dis`, `sim` and `sim_abs`.
+//! per horizontal band of the grey image (or of each colour channel), the magnitudes of the
+//! first DFT coefficients, which do not change under a circular shift of the row; compared by
+//! `dis`, `sim` and `sim_abs`.
 
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
@@ -9,11 +10,19 @@ use thiserror::Error;
 
 use crate::sensors::RgbImage;
 
-/// The version byte that starts every encoded signature.
-pub const SIGNATURE_ENCODING_VERSION: u8 = 1;
+/// The version byte that starts every encoded signature (v1 had no kind byte and was grey).
+pub const SIGNATURE_ENCODING_VERSION: u8 = 2;
+/// The first encoding: version, bands, coeffs, values; always a [`SignatureKind::Grey`] signature.
+const SIGNATURE_ENCODING_V1: u8 = 1;
 
 /// Mean grey level (0..255) below which an image is too dark to have a signature.
 const MIN_MEAN_GREY: f64 = 1e-3;
+/// Grey levels added before the logarithm of a colour signature, so that a brightness offset
+/// does not blow up the darkest pixels' logs (tried 1–32: the same recall in the simulator; 1
+/// loses on a real TUM frame under §14.6's +10 %).
+const LOG_OFFSET: f64 = 8.0;
+/// Standard deviation (of log(8 + value)) below which a channel is flat and adds nothing.
+const MIN_LOG_SIGMA: f64 = 1e-6;
 
 /// Why a signature or its configuration was refused.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -28,15 +37,60 @@ pub enum SignatureError {
     Invalid(String),
 }
 
-/// Shape of a signature: `bands` horizontal bands, rows resampled to `columns` samples, and
-/// the first `coeffs` DFT magnitudes kept per band (`coeffs ≤ columns/2 + 1`).
+/// What a signature reads from the image before the DFT. Signatures of different kinds cannot
+/// be compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SignatureKind {
+    /// §11 as printed, without its normalisation: the grey level (mean of R, G, B).
+    GreyRaw,
+    /// §11: the grey level, magnitudes divided by `W'·ḡ` so that a global gain does not matter.
+    Grey,
+    /// Each colour channel apart: log(8 + value), standardised to zero mean and unit σ over the
+    /// channel. A gain and an offset per channel (exposure, the light's colour, §14.6's
+    /// brightness and contrast) then barely matter, and colour tells apart places alike in grey.
+    LogColour,
+}
+
+impl SignatureKind {
+    /// The kind's code in the binary encoding.
+    fn code(self) -> u8 {
+        match self {
+            SignatureKind::GreyRaw => 0,
+            SignatureKind::Grey => 1,
+            SignatureKind::LogColour => 2,
+        }
+    }
+
+    fn from_code(code: u8) -> Result<Self, SignatureError> {
+        match code {
+            0 => Ok(SignatureKind::GreyRaw),
+            1 => Ok(SignatureKind::Grey),
+            2 => Ok(SignatureKind::LogColour),
+            c => Err(SignatureError::Invalid(format!(
+                "unknown signature kind {c}"
+            ))),
+        }
+    }
+
+    /// How many image channels the signature has a set of bands for.
+    fn channels(self) -> usize {
+        match self {
+            SignatureKind::GreyRaw | SignatureKind::Grey => 1,
+            SignatureKind::LogColour => 3,
+        }
+    }
+}
+
+/// Shape of a signature: `bands` horizontal bands (per channel), rows resampled to `columns`
+/// samples, and the first `coeffs` DFT magnitudes kept per band (`coeffs ≤ columns/2 + 1`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "RawSignatureConfig", into = "RawSignatureConfig")]
 pub struct SignatureConfig {
     bands: u16,
     columns: u16,
     coeffs: u16,
-    normalise: bool,
+    kind: SignatureKind,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -44,13 +98,13 @@ struct RawSignatureConfig {
     bands: u16,
     columns: u16,
     coeffs: u16,
-    normalise: bool,
+    kind: SignatureKind,
 }
 
 impl TryFrom<RawSignatureConfig> for SignatureConfig {
     type Error = SignatureError;
     fn try_from(r: RawSignatureConfig) -> Result<Self, Self::Error> {
-        SignatureConfig::new(r.bands, r.columns, r.coeffs, r.normalise)
+        SignatureConfig::new(r.bands, r.columns, r.coeffs, r.kind)
     }
 }
 
@@ -60,30 +114,30 @@ impl From<SignatureConfig> for RawSignatureConfig {
             bands: c.bands,
             columns: c.columns,
             coeffs: c.coeffs,
-            normalise: c.normalise,
+            kind: c.kind,
         }
     }
 }
 
 impl Default for SignatureConfig {
-    /// l = 16 bands, W' = 128 columns, m = 16 coefficients, gain-normalised (§11).
+    /// l = 16 bands, W' = 128 columns, m = 16 coefficients (§11), per colour channel in log.
     fn default() -> Self {
         Self {
             bands: 16,
             columns: 128,
             coeffs: 16,
-            normalise: true,
+            kind: SignatureKind::LogColour,
         }
     }
 }
 
 impl SignatureConfig {
-    /// A checked configuration. `normalise` divides by `W'·ḡ` so a global gain does not matter.
+    /// A checked configuration.
     pub fn new(
         bands: u16,
         columns: u16,
         coeffs: u16,
-        normalise: bool,
+        kind: SignatureKind,
     ) -> Result<Self, SignatureError> {
         if bands == 0 || columns == 0 || coeffs == 0 {
             return Err(SignatureError::Config(
@@ -96,11 +150,16 @@ impl SignatureConfig {
                 columns / 2 + 1
             )));
         }
+        if usize::from(bands) * kind.channels() > usize::from(u16::MAX) {
+            return Err(SignatureError::Config(format!(
+                "{bands} bands per channel is too many"
+            )));
+        }
         Ok(Self {
             bands,
             columns,
             coeffs,
-            normalise,
+            kind,
         })
     }
 
@@ -113,16 +172,18 @@ impl SignatureConfig {
     pub fn coeffs(&self) -> u16 {
         self.coeffs
     }
-    pub fn normalise(&self) -> bool {
-        self.normalise
+    pub fn kind(&self) -> SignatureKind {
+        self.kind
     }
 }
 
-/// A Fourier signature: `bands × coeffs` non-negative magnitudes, band-major.
-/// All zeros means "no signature" (a black or empty image).
+/// A Fourier signature: `bands × coeffs` non-negative magnitudes, band-major (a colour
+/// signature's bands are the red, then the green, then the blue channel's). All zeros means
+/// "no signature" (a black, flat or empty image).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawSignature")]
 pub struct Signature {
+    kind: SignatureKind,
     bands: u16,
     coeffs: u16,
     values: Vec<f32>,
@@ -130,6 +191,7 @@ pub struct Signature {
 
 #[derive(Deserialize)]
 struct RawSignature {
+    kind: SignatureKind,
     bands: u16,
     coeffs: u16,
     values: Vec<f32>,
@@ -138,81 +200,72 @@ struct RawSignature {
 impl TryFrom<RawSignature> for Signature {
     type Error = SignatureError;
     fn try_from(r: RawSignature) -> Result<Self, Self::Error> {
-        Signature::checked(r.bands, r.coeffs, r.values)
+        Signature::checked(r.kind, r.bands, r.coeffs, r.values)
     }
 }
 
 impl Signature {
-    /// The signature of an image's grey level (mean of R, G, B), per §11.
+    /// The signature of an image per `cfg`: its grey level or its colour channels (§11).
     pub fn from_image(img: &RgbImage, cfg: &SignatureConfig) -> Signature {
-        let (w, h) = (img.width() as usize, img.height() as usize);
         let bands = usize::from(cfg.bands);
         let cols = usize::from(cfg.columns);
+        let rows = bands * cfg.kind.channels();
         let blank = Signature {
-            bands: cfg.bands,
+            kind: cfg.kind,
+            bands: rows as u16,
             coeffs: cfg.coeffs,
-            values: vec![0.0; bands * usize::from(cfg.coeffs)],
+            values: vec![0.0; rows * usize::from(cfg.coeffs)],
         };
-        if w == 0 || h == 0 {
+        let Some(sums) = band_sums(img, bands, cols) else {
             return blank;
-        }
-        let col_bin: Vec<usize> = (0..w).map(|u| u * cols / w).collect();
-        let col_count = bin_counts(w, cols);
-        let row_count = bin_counts(h, bands);
-        let raw = img.as_raw();
-        // Integer sums of R+G+B per (band, column bin): exact, so the result is order-free.
-        let mut sums = vec![0u64; bands * cols];
-        for v in 0..h {
-            let band = v * bands / h;
-            let acc = &mut sums[band * cols..(band + 1) * cols];
-            let row = &raw[v * w * 3..(v + 1) * w * 3];
-            for (px, &bin) in row.chunks_exact(3).zip(&col_bin) {
-                acc[bin] += u64::from(px[0]) + u64::from(px[1]) + u64::from(px[2]);
-            }
-        }
-        let grey: Vec<f64> = sums
-            .iter()
-            .enumerate()
-            .map(|(i, &s)| {
-                let (b, c) = (i / cols, i % cols);
-                s as f64 / (3.0 * (row_count[b] * col_count[c]) as f64)
-            })
-            .collect();
-        Self::from_bands(&grey, cfg).unwrap_or(blank)
-    }
-
-    /// The signature of band signals already resampled to `bands × columns` (band-major).
-    /// `None` if the length is wrong or the mean is below the darkness floor.
-    fn from_bands(grey: &[f64], cfg: &SignatureConfig) -> Option<Signature> {
-        let bands = usize::from(cfg.bands);
-        let cols = usize::from(cfg.columns);
-        let m = usize::from(cfg.coeffs);
-        if grey.len() != bands * cols {
-            return None;
-        }
-        let mean = grey.iter().sum::<f64>() / grey.len() as f64;
-        if mean < MIN_MEAN_GREY {
-            return None;
-        }
-        let scale = if cfg.normalise {
-            1.0 / (cols as f64 * mean)
-        } else {
-            1.0
         };
         let fft = FftPlanner::<f64>::new().plan_fft_forward(cols);
-        let mut buf: Vec<Complex<f64>> = grey.iter().map(|&g| Complex::new(g, 0.0)).collect();
-        fft.process(&mut buf);
-        let mut values = Vec::with_capacity(bands * m);
-        for band in buf.chunks_exact(cols) {
-            values.extend(band[..m].iter().map(|c| (c.norm() * scale) as f32));
+        let signals: Option<Vec<Vec<f64>>> = match cfg.kind {
+            SignatureKind::GreyRaw | SignatureKind::Grey => {
+                let grey: Vec<f64> = sums.iter().map(|s| (s[0] + s[1] + s[2]) / 3.0).collect();
+                let mean = grey.iter().sum::<f64>() / grey.len() as f64;
+                if mean < MIN_MEAN_GREY {
+                    None
+                } else if cfg.kind == SignatureKind::Grey {
+                    let scale = 1.0 / (cols as f64 * mean);
+                    Some(vec![grey.iter().map(|g| g * scale).collect()])
+                } else {
+                    Some(vec![grey])
+                }
+            }
+            SignatureKind::LogColour => Some(
+                (0..3)
+                    .map(|c| {
+                        let logs: Vec<f64> =
+                            sums.iter().map(|s| (s[c] + LOG_OFFSET).ln()).collect();
+                        standardised(&logs, cols as f64)
+                    })
+                    .collect(),
+            ),
+        };
+        let Some(signals) = signals else {
+            return blank;
+        };
+        let m = usize::from(cfg.coeffs);
+        let mut values = Vec::with_capacity(rows * m);
+        for signal in &signals {
+            let mut buf: Vec<Complex<f64>> = signal.iter().map(|&g| Complex::new(g, 0.0)).collect();
+            fft.process(&mut buf);
+            for band in buf.chunks_exact(cols) {
+                values.extend(band[..m].iter().map(|c| c.norm() as f32));
+            }
         }
-        Some(Signature {
-            bands: cfg.bands,
+        Signature {
+            kind: cfg.kind,
+            bands: rows as u16,
             coeffs: cfg.coeffs,
             values,
-        })
+        }
     }
 
+    pub fn kind(&self) -> SignatureKind {
+        self.kind
+    }
     pub fn bands(&self) -> u16 {
         self.bands
     }
@@ -223,15 +276,20 @@ impl Signature {
     pub fn values(&self) -> &[f32] {
         &self.values
     }
-    /// True for the "no signature" of a black or empty image.
+    /// Whether `dis` and `sim_abs` can compare the two: the same kind and shape.
+    pub fn comparable(&self, other: &Signature) -> bool {
+        self.kind == other.kind && self.bands == other.bands && self.coeffs == other.coeffs
+    }
+    /// True for the "no signature" of a black, flat or empty image.
     pub fn is_blank(&self) -> bool {
         self.values.iter().all(|&v| v == 0.0)
     }
 
-    /// Encodes as: version byte, bands (u16 LE), coeffs (u16 LE), bands·coeffs f32 LE.
+    /// Encodes as: version byte, kind byte, bands (u16 LE), coeffs (u16 LE), bands·coeffs f32 LE.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(5 + 4 * self.values.len());
+        let mut out = Vec::with_capacity(6 + 4 * self.values.len());
         out.push(SIGNATURE_ENCODING_VERSION);
+        out.push(self.kind.code());
         out.extend_from_slice(&self.bands.to_le_bytes());
         out.extend_from_slice(&self.coeffs.to_le_bytes());
         for v in &self.values {
@@ -240,18 +298,27 @@ impl Signature {
         out
     }
 
-    /// Decodes `to_bytes` output; refuses a wrong version, truncated or trailing bytes, and
-    /// negative or non-finite magnitudes.
+    /// Decodes `to_bytes` output (or a v1 encoding, which was always grey); refuses a wrong
+    /// version or kind, truncated or trailing bytes, and negative or non-finite magnitudes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Signature, SignatureError> {
         let (&version, rest) = bytes
             .split_first()
             .ok_or_else(|| SignatureError::Truncated("empty input".into()))?;
-        if version != SIGNATURE_ENCODING_VERSION {
-            return Err(SignatureError::Version {
-                found: version,
-                expected: SIGNATURE_ENCODING_VERSION,
-            });
-        }
+        let (kind, rest) = match version {
+            SIGNATURE_ENCODING_V1 => (SignatureKind::Grey, rest),
+            SIGNATURE_ENCODING_VERSION => {
+                let (&code, rest) = rest
+                    .split_first()
+                    .ok_or_else(|| SignatureError::Truncated("no kind byte".into()))?;
+                (SignatureKind::from_code(code)?, rest)
+            }
+            found => {
+                return Err(SignatureError::Version {
+                    found,
+                    expected: SIGNATURE_ENCODING_VERSION,
+                });
+            }
+        };
         if rest.len() < 4 {
             return Err(SignatureError::Truncated(format!(
                 "{} header bytes, need 4",
@@ -273,12 +340,17 @@ impl Signature {
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
-        Signature::checked(bands, coeffs, values)
+        Signature::checked(kind, bands, coeffs, values)
     }
 
     /// A signature from its parts, refusing an empty shape, a length that does not match it,
     /// and negative or non-finite magnitudes.
-    fn checked(bands: u16, coeffs: u16, values: Vec<f32>) -> Result<Signature, SignatureError> {
+    fn checked(
+        kind: SignatureKind,
+        bands: u16,
+        coeffs: u16,
+        values: Vec<f32>,
+    ) -> Result<Signature, SignatureError> {
         if bands == 0 || coeffs == 0 {
             return Err(SignatureError::Invalid(format!(
                 "shape {bands}×{coeffs} is empty"
@@ -300,11 +372,57 @@ impl Signature {
             )));
         }
         Ok(Signature {
+            kind,
             bands,
             coeffs,
             values,
         })
     }
+}
+
+/// Mean R, G and B per (band, column bin), band-major; `None` for an empty image. Integer sums,
+/// so the result does not depend on the order of the pixels.
+fn band_sums(img: &RgbImage, bands: usize, cols: usize) -> Option<Vec<[f64; 3]>> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w == 0 || h == 0 {
+        return None;
+    }
+    let col_bin: Vec<usize> = (0..w).map(|u| u * cols / w).collect();
+    let col_count = bin_counts(w, cols);
+    let row_count = bin_counts(h, bands);
+    let raw = img.as_raw();
+    let mut sums = vec![[0u64; 3]; bands * cols];
+    for v in 0..h {
+        let band = v * bands / h;
+        let acc = &mut sums[band * cols..(band + 1) * cols];
+        let row = &raw[v * w * 3..(v + 1) * w * 3];
+        for (px, &bin) in row.chunks_exact(3).zip(&col_bin) {
+            for c in 0..3 {
+                acc[bin][c] += u64::from(px[c]);
+            }
+        }
+    }
+    Some(
+        sums.iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let n = (row_count[i / cols] * col_count[i % cols]) as f64;
+                s.map(|v| v as f64 / n)
+            })
+            .collect(),
+    )
+}
+
+/// `x` shifted to zero mean and scaled to a population σ of `1/per`; all zeros when it is flat
+/// (a channel without contrast says nothing about the place).
+fn standardised(x: &[f64], per: f64) -> Vec<f64> {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let sigma = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+    if sigma < MIN_LOG_SIGMA {
+        return vec![0.0; x.len()];
+    }
+    x.iter().map(|v| (v - mean) / (sigma * per)).collect()
 }
 
 /// Number of source samples that fall in each of `bins` bins when `n` samples map by
@@ -318,9 +436,9 @@ fn bin_counts(n: usize, bins: usize) -> Vec<usize> {
 }
 
 /// Dis of §11 (thesis 4-35): the L1 distance between the magnitudes.
-/// Signatures of different shapes cannot be compared and are infinitely far apart.
+/// Signatures of different kinds or shapes cannot be compared and are infinitely far apart.
 pub fn dis(a: &Signature, b: &Signature) -> f64 {
-    if a.bands != b.bands || a.coeffs != b.coeffs {
+    if !a.comparable(b) {
         return f64::INFINITY;
     }
     a.values
@@ -352,9 +470,9 @@ pub fn sim(dis_values: &[f64]) -> Vec<f64> {
 }
 
 /// The bounded absolute similarity of §11: 1000·Σmin/Σmax ∈ [0, 1000] (weighted Jaccard).
-/// Two all-zero signatures score 1000; signatures of different shapes score 0.
+/// Two all-zero signatures score 1000; signatures of different kinds or shapes score 0.
 pub fn sim_abs(a: &Signature, b: &Signature) -> f64 {
-    if a.bands != b.bands || a.coeffs != b.coeffs {
+    if !a.comparable(b) {
         return 0.0;
     }
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
@@ -379,7 +497,7 @@ mod tests {
     }
 
     fn worked_cfg() -> SignatureConfig {
-        SignatureConfig::new(2, 8, 4, false).unwrap()
+        SignatureConfig::new(2, 8, 4, SignatureKind::GreyRaw).unwrap()
     }
 
     const CURRENT: [[u8; 8]; 2] = [[1, 2, 3, 4, 4, 3, 2, 1], [0, 0, 4, 4, 0, 0, 4, 4]];
@@ -425,8 +543,8 @@ mod tests {
     }
 
     #[test]
-    fn normalised_signature_ignores_global_gain() {
-        let cfg = SignatureConfig::default();
+    fn normalised_grey_signature_ignores_global_gain() {
+        let cfg = SignatureConfig::new(16, 128, 16, SignatureKind::Grey).unwrap();
         let img = RgbImage::from_fn(640, 480, |u, v| {
             let g = ((u * 7 + v * 3) % 97 + 20) as u8;
             Rgb([g, g / 2 + 10, g])
@@ -444,33 +562,127 @@ mod tests {
         assert!(sim_abs(&a, &b) > 999.9);
     }
 
+    /// A textured colour image with structure along rows and columns.
+    fn textured(w: u32, h: u32) -> RgbImage {
+        RgbImage::from_fn(w, h, |u, v| {
+            let g = ((u * 7 + v * 3) % 97 + 40) as u8;
+            Rgb([
+                g,
+                (u / 9 % 5 * 30 + 30) as u8,
+                ((v / 11) % 4 * 40 + 20) as u8,
+            ])
+        })
+    }
+
+    /// §14.6's "+x %" change: brightness 2.55·x, contrast 1 + x/100, about mid-grey.
+    fn brighter(img: &RgbImage, pct: f64) -> RgbImage {
+        let mut out = img.clone();
+        for v in out.iter_mut() {
+            let g = (1.0 + pct / 100.0) * (f64::from(*v) - 128.0) + 128.0 + 2.55 * pct;
+            *v = g.round().clamp(0.0, 255.0) as u8;
+        }
+        out
+    }
+
+    #[test]
+    fn log_colour_signature_shrugs_off_brightness_and_contrast_that_move_the_grey_one() {
+        let img = textured(320, 240);
+        let noisy = brighter(&img, 10.0);
+        let colour = SignatureConfig::default();
+        let grey = SignatureConfig::new(16, 128, 16, SignatureKind::Grey).unwrap();
+        let sim_of = |cfg: &SignatureConfig| {
+            sim_abs(
+                &Signature::from_image(&img, cfg),
+                &Signature::from_image(&noisy, cfg),
+            )
+        };
+        let (c, g) = (sim_of(&colour), sim_of(&grey));
+        assert!(c > 980.0, "colour {c} grey {g}");
+        assert!(g < c - 10.0, "grey {g} vs colour {c}");
+        let gained = RgbImage::from_fn(320, 240, |u, v| {
+            let p = img.get_pixel(u, v).0;
+            Rgb([p[0], p[1] / 2, p[2]])
+        });
+        let s = sim_abs(
+            &Signature::from_image(&img, &colour),
+            &Signature::from_image(&gained, &colour),
+        );
+        assert!(s > 980.0, "halved green: {s}");
+    }
+
+    #[test]
+    fn colour_tells_apart_places_that_are_alike_in_grey() {
+        // Red/green stripes against green/blue ones: the same grey (100) everywhere.
+        let stripes = |a: [u8; 3], b: [u8; 3]| {
+            RgbImage::from_fn(64, 48, move |u, _| Rgb(if u % 16 < 8 { a } else { b }))
+        };
+        let red_green = stripes([200, 50, 50], [50, 200, 50]);
+        let green_blue = stripes([50, 200, 50], [50, 50, 200]);
+        let grey = SignatureConfig::new(4, 32, 8, SignatureKind::Grey).unwrap();
+        let colour = SignatureConfig::new(4, 32, 8, SignatureKind::LogColour).unwrap();
+        let d = |cfg: &SignatureConfig| {
+            dis(
+                &Signature::from_image(&red_green, cfg),
+                &Signature::from_image(&green_blue, cfg),
+            )
+        };
+        assert!(d(&grey) < 1e-9, "{}", d(&grey));
+        assert!(d(&colour) > 0.5, "{}", d(&colour));
+        let s = Signature::from_image(&red_green, &colour);
+        assert_eq!(
+            (s.kind(), s.bands(), s.values().len()),
+            (SignatureKind::LogColour, 12, 96)
+        );
+    }
+
     #[test]
     fn black_and_empty_images_give_blank_signatures() {
-        let cfg = SignatureConfig::default();
-        assert!(Signature::from_image(&RgbImage::new(64, 48), &cfg).is_blank());
-        assert!(Signature::from_image(&RgbImage::new(0, 0), &cfg).is_blank());
-        let tiny = RgbImage::from_pixel(3, 2, Rgb([100, 100, 100]));
-        let s = Signature::from_image(&tiny, &cfg);
-        assert!(!s.is_blank());
-        assert!(s.values().iter().all(|v| v.is_finite()));
+        for kind in [SignatureKind::Grey, SignatureKind::LogColour] {
+            let cfg = SignatureConfig::new(16, 128, 16, kind).unwrap();
+            assert!(Signature::from_image(&RgbImage::new(64, 48), &cfg).is_blank());
+            assert!(Signature::from_image(&RgbImage::new(0, 0), &cfg).is_blank());
+            let tiny = RgbImage::from_fn(3, 2, |u, v| Rgb([100 + u as u8, 90, 80 + v as u8]));
+            let s = Signature::from_image(&tiny, &cfg);
+            assert!(!s.is_blank(), "{kind:?}");
+            assert!(s.values().iter().all(|v| v.is_finite()));
+        }
+        // A uniform image has no contrast in any channel: nothing to recognise it by.
+        let flat = RgbImage::from_pixel(320, 240, Rgb([100, 100, 100]));
+        assert!(Signature::from_image(&flat, &SignatureConfig::default()).is_blank());
+    }
+
+    #[test]
+    fn kinds_are_incomparable() {
+        let img = textured(64, 48);
+        let a = Signature::from_image(
+            &img,
+            &SignatureConfig::new(2, 8, 4, SignatureKind::Grey).unwrap(),
+        );
+        let b = Signature::from_image(&img, &worked_cfg());
+        assert_eq!(a.values().len(), b.values().len());
+        assert_eq!(dis(&a, &b), f64::INFINITY);
+        assert_eq!(sim_abs(&a, &b), 0.0);
     }
 
     #[test]
     fn different_shapes_are_incomparable() {
         let img = grey_image(&CURRENT);
         let a = Signature::from_image(&img, &worked_cfg());
-        let b = Signature::from_image(&img, &SignatureConfig::new(2, 8, 3, false).unwrap());
+        let b = Signature::from_image(
+            &img,
+            &SignatureConfig::new(2, 8, 3, SignatureKind::GreyRaw).unwrap(),
+        );
         assert_eq!(dis(&a, &b), f64::INFINITY);
         assert_eq!(sim_abs(&a, &b), 0.0);
     }
 
     #[test]
     fn config_is_checked() {
-        assert!(SignatureConfig::new(0, 8, 4, true).is_err());
-        assert!(SignatureConfig::new(2, 8, 6, true).is_err());
-        assert!(SignatureConfig::new(2, 8, 5, true).is_ok());
+        assert!(SignatureConfig::new(0, 8, 4, SignatureKind::Grey).is_err());
+        assert!(SignatureConfig::new(2, 8, 6, SignatureKind::Grey).is_err());
+        assert!(SignatureConfig::new(2, 8, 5, SignatureKind::Grey).is_ok());
         let bad: Result<SignatureConfig, _> =
-            serde_json::from_str(r#"{"bands":2,"columns":8,"coeffs":9,"normalise":true}"#);
+            serde_json::from_str(r#"{"bands":2,"columns":8,"coeffs":9,"kind":"grey"}"#);
         assert!(bad.is_err());
         let cfg = SignatureConfig::default();
         let back: SignatureConfig =
@@ -482,9 +694,25 @@ mod tests {
     fn bytes_round_trip_and_refuse_bad_input() {
         let s = Signature::from_image(&grey_image(&CURRENT), &worked_cfg());
         let bytes = s.to_bytes();
-        assert_eq!(bytes.len(), 5 + 4 * 8);
+        assert_eq!(bytes.len(), 6 + 4 * 8);
         assert_eq!(bytes[0], SIGNATURE_ENCODING_VERSION);
         assert_eq!(Signature::from_bytes(&bytes).unwrap(), s);
+        let colour = Signature::from_image(&textured(64, 48), &SignatureConfig::default());
+        assert_eq!(Signature::from_bytes(&colour.to_bytes()).unwrap(), colour);
+        // v1 had no kind byte and was always the normalised grey signature.
+        let mut v1 = vec![1u8];
+        v1.extend_from_slice(&bytes[2..]);
+        let old = Signature::from_bytes(&v1).unwrap();
+        assert_eq!(
+            (old.kind(), old.values()),
+            (SignatureKind::Grey, s.values())
+        );
+        let mut unknown = bytes.clone();
+        unknown[1] = 9;
+        assert!(matches!(
+            Signature::from_bytes(&unknown),
+            Err(SignatureError::Invalid(_))
+        ));
         for cut in 0..bytes.len() {
             assert!(Signature::from_bytes(&bytes[..cut]).is_err(), "cut {cut}");
         }
@@ -492,23 +720,23 @@ mod tests {
         long.push(0);
         assert!(Signature::from_bytes(&long).is_err());
         let mut wrong = bytes.clone();
-        wrong[0] = 2;
+        wrong[0] = 3;
         assert_eq!(
             Signature::from_bytes(&wrong),
             Err(SignatureError::Version {
-                found: 2,
-                expected: 1
+                found: 3,
+                expected: 2
             })
         );
         let mut neg = bytes.clone();
-        neg[5..9].copy_from_slice(&(-1.0f32).to_le_bytes());
+        neg[6..10].copy_from_slice(&(-1.0f32).to_le_bytes());
         assert!(matches!(
             Signature::from_bytes(&neg),
             Err(SignatureError::Invalid(_))
         ));
         let json = serde_json::to_string(&s).unwrap();
         assert_eq!(serde_json::from_str::<Signature>(&json).unwrap(), s);
-        let short = r#"{"bands":2,"coeffs":4,"values":[1.0]}"#;
+        let short = r#"{"kind":"grey_raw","bands":2,"coeffs":4,"values":[1.0]}"#;
         assert!(serde_json::from_str::<Signature>(short).is_err());
     }
 }
