@@ -6,7 +6,7 @@ use dikslam::sensors::{RgbImage, decode_rgb};
 use dikslam::vision::filters::{
     Bands, HighlightConfig, ShadowConfig, highlight_filter, shadow_filter,
 };
-use dikslam::vision::{Signature, SignatureConfig};
+use dikslam::vision::{Signature, SignatureConfig, SignatureKind};
 use std::hint::black_box;
 
 fn frame() -> RgbImage {
@@ -66,6 +66,12 @@ fn signature(c: &mut Criterion) {
     let cfg = SignatureConfig::default();
     c.bench_function("signature_640x480", |b| {
         b.iter(|| Signature::from_image(black_box(&img), &cfg))
+    });
+    let d = SignatureConfig::default();
+    let grey = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), SignatureKind::Grey)
+        .expect("the default shape is valid");
+    c.bench_function("signature_640x480 grey", |b| {
+        b.iter(|| Signature::from_image(black_box(&img), &grey))
     });
 }
 
