@@ -1,11 +1,14 @@
 //! Shadow filter (§3, after Singh et al. 2012): NDI + Otsu mask, 3×3 opening, 8-connected
 //! components, a buffer ring around each, and per-channel mean/σ matching of the shadow to its
 //! ring. Sums are exact `u64`, so the banded run is bit-identical to the serial one.
+//! Beyond §3: a component is compensated only if enough of its ring is its own surface lit
+//! (`min_lit_ring_frac`), and optional local-darkness candidates (`local_radius_px`).
 
 use serde::{Deserialize, Serialize};
 
 use super::bands::{Bands, for_each_band_mut, map_bands};
 use super::components::{Labels, label_8};
+use super::highlight::min_filter_1d;
 use super::hsi::pixel_ndi_bin;
 use super::morphology::open3;
 use super::threshold::otsu;
@@ -29,6 +32,18 @@ pub struct ShadowConfig {
     pub gain_min: f64,
     pub gain_max: f64,
     pub open_mask: bool,
+    /// Smallest fraction of the ring that must be lit like the shadow's own surface (each
+    /// channel brighter by 1/`darker_ratio`, not bluer than the shadow); 0 = §3 as written.
+    pub min_lit_ring_frac: f64,
+    /// How much a lit ring pixel's red-to-blue ratio step may exceed the blue one (skylight is
+    /// bluer than direct light, so a shadow is never redder than the surface beside it).
+    pub max_redder: f64,
+    /// Also take as candidates pixels darker than `local_ratio` × the brightest intensity within
+    /// this many pixels (shadows on grey have a low NDI); 0 = NDI only (default: 8 finds more
+    /// shadows but also more look-alikes).
+    pub local_radius_px: usize,
+    /// See `local_radius_px`.
+    pub local_ratio: f64,
 }
 
 impl Default for ShadowConfig {
@@ -44,6 +59,10 @@ impl Default for ShadowConfig {
             gain_min: 0.5,
             gain_max: 4.0,
             open_mask: true,
+            min_lit_ring_frac: 0.5,
+            max_redder: 0.05,
+            local_radius_px: 0,
+            local_ratio: 0.8,
         }
     }
 }
@@ -67,6 +86,18 @@ impl ShadowConfig {
         if !(self.max_chroma_shift > 0.0 && self.max_chroma_shift.is_finite()) {
             return bad("max_chroma_shift", "must be a positive number");
         }
+        if !(0.0..=1.0).contains(&self.min_lit_ring_frac) {
+            return bad("min_lit_ring_frac", "must be in [0, 1]");
+        }
+        if !(self.max_redder >= 0.0 && self.max_redder.is_finite()) {
+            return bad("max_redder", "must be a non-negative number");
+        }
+        if self.local_radius_px > 64 {
+            return bad("local_radius_px", "must be at most 64");
+        }
+        if !(self.local_ratio > 0.0 && self.local_ratio < 1.0) {
+            return bad("local_ratio", "must be in (0, 1)");
+        }
         if !(self.gain_min > 0.0 && self.gain_min <= self.gain_max && self.gain_max.is_finite()) {
             return bad("gain_min", "need 0 < gain_min ≤ gain_max < ∞");
         }
@@ -84,6 +115,9 @@ pub enum ShadowDecision {
     /// Its chromaticity differs from its ring's by more than `max_chroma_shift`: a differently
     /// coloured surface, not a shadow on its surroundings.
     OtherColour,
+    /// Less than `min_lit_ring_frac` of its ring looks like the same surface in the light: the
+    /// neighbours are other materials (or a highlight), so the darkness is the surface's own.
+    RingNotLit,
     /// Larger than `max_area_frac` of the image: a dark scene.
     TooLarge,
     /// Fewer than `min_ring_px` ring pixels to match against.
@@ -97,6 +131,8 @@ pub struct ShadowComponent {
     pub ring_px: usize,
     pub mean_intensity: f64,
     pub ring_mean_intensity: f64,
+    /// Ring pixels that look like the component's surface in the light.
+    pub lit_ring_px: usize,
     /// Per-channel gain σ_ring/σ_k after clamping.
     pub gain: [f64; 3],
     pub decision: ShadowDecision,
@@ -245,6 +281,9 @@ pub fn shadow_filter(
             *m = u8::from(*m > t);
         }
     });
+    if cfg.local_radius_px > 0 {
+        add_local_dark(&mut mask, raw, w, h, cfg, bands);
+    }
     let candidate_px = mask.iter().filter(|&&m| m != 0).count();
     if cfg.open_mask {
         mask = open3(&mask, w, h, bands);
@@ -268,6 +307,7 @@ pub fn shadow_filter(
         cfg.ring_width_px,
     );
     let ring_m = ring_moments(raw, &ring, w, h, labels.count, bands);
+    let lit = lit_ring_counts(raw, &ring, &comp, w, h, cfg, bands);
     // Steps 6–7: decisions, then one look-up table per compensated component and channel.
     let mut components = Vec::new();
     let mut luts: Vec<Option<Box<[[u8; 256]; 3]>>> = vec![None; labels.count + 1];
@@ -287,6 +327,8 @@ pub fn shadow_filter(
             ShadowDecision::NotDarker
         } else if ck.chroma_shift(rk) > cfg.max_chroma_shift {
             ShadowDecision::OtherColour
+        } else if (lit[k] as f64) < cfg.min_lit_ring_frac * rk.n as f64 {
+            ShadowDecision::RingNotLit
         } else {
             let mut lut = Box::new([[0u8; 256]; 3]);
             for c in 0..3 {
@@ -309,6 +351,7 @@ pub fn shadow_filter(
             ring_px: rk.n as usize,
             mean_intensity: mean_i,
             ring_mean_intensity: ring_i,
+            lit_ring_px: lit[k] as usize,
             gain,
             decision,
         });
@@ -374,6 +417,60 @@ pub fn shadow_filter(
     })
 }
 
+/// Sets `mask` where a pixel's intensity is below `local_ratio` × the brightest intensity in
+/// the (2r+1)² window around it (r = `local_radius_px`, clipped at the border).
+fn add_local_dark(
+    mask: &mut [u8],
+    raw: &[u8],
+    w: usize,
+    h: usize,
+    cfg: &ShadowConfig,
+    bands: Bands,
+) {
+    let r = cfg.local_radius_px;
+    // Inverted intensity, so the min filter is a max filter of the intensity.
+    let mut inv = vec![0u8; w * h];
+    for_each_band_mut(&mut inv, w, bands, |rows, out| {
+        let px = &raw[rows.start * w * 3..rows.end * w * 3];
+        for (o, p) in out.iter_mut().zip(px.chunks_exact(3)) {
+            *o = 255 - intensity(p);
+        }
+    });
+    let mut horiz = vec![0u8; w * h];
+    for_each_band_mut(&mut horiz, w, bands, |rows, out| {
+        let (mut g, mut hb) = (Vec::new(), Vec::new());
+        for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
+            min_filter_1d(&inv[v * w..(v + 1) * w], r, row_out, &mut g, &mut hb);
+        }
+    });
+    drop(inv);
+    let ratio = (cfg.local_ratio * 1024.0).round() as u32;
+    for_each_band_mut(mask, w, bands, |rows, out| {
+        let (lo, hi) = (rows.start.saturating_sub(r), (rows.end + r).min(h));
+        let (mut g, mut hb) = (Vec::new(), Vec::new());
+        let (mut col, mut colmin) = (vec![0u8; hi - lo], vec![0u8; hi - lo]);
+        for u in 0..w {
+            for (c, v) in col.iter_mut().zip(lo..hi) {
+                *c = horiz[v * w + u];
+            }
+            min_filter_1d(&col, r, &mut colmin, &mut g, &mut hb);
+            for v in rows.clone() {
+                let brightest = 255 - u32::from(colmin[v - lo]);
+                let p = v * w + u;
+                let i = u32::from(intensity(&raw[p * 3..p * 3 + 3]));
+                if 1024 * i < ratio * brightest {
+                    out[p - rows.start * w] = 1;
+                }
+            }
+        }
+    });
+}
+
+/// (R+G+B)/3, rounded.
+fn intensity(p: &[u8]) -> u8 {
+    ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8
+}
+
 /// Per-label moments of the component pixels, per-band partials merged in band order.
 fn component_moments(raw: &[u8], labels: &Labels, bands: Bands) -> Vec<Moments> {
     let w = labels.width;
@@ -410,6 +507,55 @@ fn ring_moments(
         m
     });
     merge_moments(parts, count)
+}
+
+/// Per-label count of ring pixels lit like the component's surface (see [`lit_like`]).
+fn lit_ring_counts(
+    raw: &[u8],
+    ring: &[u32],
+    comp: &[Moments],
+    w: usize,
+    h: usize,
+    cfg: &ShadowConfig,
+    bands: Bands,
+) -> Vec<u64> {
+    let count = comp.len();
+    let means: Vec<[f64; 3]> = comp
+        .iter()
+        .map(|m| {
+            if m.n > 0 {
+                [0, 1, 2].map(|c| m.mean(c))
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    let parts = map_bands(h, bands, |rows| {
+        let mut lit = vec![0u64; count];
+        for p in rows.start * w..rows.end * w {
+            let l = ring[p] as usize;
+            if l != 0 && lit_like(&means[l], &raw[p * 3..p * 3 + 3], cfg) {
+                lit[l] += 1;
+            }
+        }
+        lit
+    });
+    let mut total = vec![0u64; count];
+    for part in &parts {
+        for (t, x) in total.iter_mut().zip(part) {
+            *t += x;
+        }
+    }
+    total
+}
+
+/// Whether ring pixel `px` is the shadow's surface (mean colour `shadow`) in the light: every
+/// channel brighter by 1/`darker_ratio`, and the per-channel ratio shadow/lit not falling from
+/// red to blue (by more than `max_redder`): the light taken away was the warmer one.
+fn lit_like(shadow: &[f64; 3], px: &[u8], cfg: &ShadowConfig) -> bool {
+    let rho = [0, 1, 2].map(|c| shadow[c] / f64::from(px[c]).max(1.0));
+    let tol = 1.0 + cfg.max_redder;
+    rho.iter().all(|&r| r < cfg.darker_ratio) && rho[0] <= rho[1] * tol && rho[1] <= rho[2] * tol
 }
 
 fn merge_moments(parts: Vec<Vec<Moments>>, count: usize) -> Vec<Moments> {
@@ -632,6 +778,98 @@ mod tests {
         });
         let out = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
         assert_eq!(out.mask.count(), 400);
+    }
+
+    /// A 64×64 grey floor `ring` with a 20×20 patch `patch`.
+    fn patch_on(patch: [u8; 3], ring: [u8; 3]) -> RgbImage {
+        RgbImage::from_fn(64, 64, |u, v| {
+            if (20..40).contains(&u) && (20..40).contains(&v) {
+                Rgb(patch)
+            } else {
+                Rgb(ring)
+            }
+        })
+    }
+
+    #[test]
+    fn a_brown_patch_on_a_grey_floor_is_no_shadow() {
+        // Darker, within max_chroma_shift (0.13), but redder than the floor: taking away a
+        // warm light never makes a surface redder, so its ring is not "the same surface lit".
+        let img = patch_on([90, 60, 45], [150, 150, 150]);
+        let out = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0);
+        assert_eq!(out.image, img);
+        let c = &out.report.components[0];
+        assert_eq!((c.decision, c.lit_ring_px), (ShadowDecision::RingNotLit, 0));
+        // §3 as written (no lit-ring test) takes it for a shadow.
+        let spec = ShadowConfig {
+            min_lit_ring_frac: 0.0,
+            ..ShadowConfig::default()
+        };
+        let out = shadow_filter(&img, &spec, Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 400);
+        // A bluish shadow on a warm floor (ratios 0.36, 0.40, 0.47) passes.
+        let img = patch_on([52, 58, 66], [145, 144, 140]);
+        let out = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 400);
+        assert!(out.report.components[0].lit_ring_px >= 20);
+    }
+
+    #[test]
+    fn a_ring_of_mixed_surfaces_must_be_mostly_lit() {
+        // A dark grey patch; left of column `lit_to` its surface is lit (150), right of it the
+        // floor is darker still (20). With the whole ring lit it is a shadow; with about a
+        // third of it lit it is a dark thing among darker things, not a shadow.
+        let img = |lit_to: u32| {
+            RgbImage::from_fn(64, 64, |u, v| {
+                if (20..40).contains(&u) && (20..40).contains(&v) {
+                    Rgb([40, 40, 42])
+                } else if u < lit_to {
+                    Rgb([150, 150, 150])
+                } else {
+                    Rgb([20, 20, 20])
+                }
+            })
+        };
+        let all = shadow_filter(&img(64), &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(all.mask.count(), 400);
+        let few = shadow_filter(&img(22), &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(few.mask.count(), 0, "{:?}", few.report);
+        let c = &few.report.components[0];
+        assert_eq!(c.decision, ShadowDecision::RingNotLit, "{:?}", few.report);
+        assert!(c.lit_ring_px > 0 && 2 * c.lit_ring_px < c.ring_px, "{c:?}");
+    }
+
+    #[test]
+    fn local_candidates_find_a_grey_shadow_the_ndi_split_misses() {
+        // A saturated red block takes the NDI split; the grey shadow beside it has a low NDI.
+        let img = RgbImage::from_fn(80, 48, |u, v| {
+            if u < 10 {
+                Rgb([200, 30, 30])
+            } else if (30..46).contains(&u) && (16..32).contains(&v) {
+                Rgb([90, 90, 94])
+            } else {
+                Rgb([150, 150, 150])
+            }
+        });
+        let ndi_only = shadow_filter(&img, &ShadowConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(ndi_only.mask.count(), 0, "{:?}", ndi_only.report);
+        let cfg = ShadowConfig {
+            local_radius_px: 8,
+            ..ShadowConfig::default()
+        };
+        let local = shadow_filter(&img, &cfg, Bands::SERIAL).unwrap();
+        assert_eq!(local.mask.count(), 256, "{:?}", local.report);
+        assert!(local.mask.get(38 + 24 * 80));
+        assert_eq!(shadow_filter(&img, &cfg, Bands::new(5)).unwrap(), local);
+        // With a radius too small to reach the lit floor from its centre, the opening keeps
+        // only a rim, and the filled patch is not found as one piece.
+        let small = ShadowConfig {
+            local_radius_px: 2,
+            ..ShadowConfig::default()
+        };
+        let rim = shadow_filter(&img, &small, Bands::SERIAL).unwrap();
+        assert!(!rim.mask.get(38 + 24 * 80));
     }
 
     #[test]
