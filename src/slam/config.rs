@@ -163,7 +163,9 @@ pub struct KeyframeConfig {
     pub loop_min_hops: usize,
     /// Minimum verification fit score (fraction of beams explained) for a closure or relocalisation.
     pub verify_min_score: f64,
-    /// Signature absolute similarity a camera candidate needs (§11 τ_abs).
+    /// Signature absolute similarity a camera candidate needs (§11 τ_abs), for the log-colour
+    /// signature: in `vision_eval` (seed 1, +10 %) 90 % of queries' best right keyframe reach
+    /// 617; §11's 850 suits the grey signature, whose values sit higher.
     pub signature_min_sim: f64,
     /// §11 distinctiveness ratio Dis(b2)/Dis(b1).
     pub distinctiveness: f64,
@@ -177,7 +179,7 @@ impl Default for KeyframeConfig {
             loop_min_gap: 30,
             loop_min_hops: 0,
             verify_min_score: 0.6,
-            signature_min_sim: 850.0,
+            signature_min_sim: 600.0,
             distinctiveness: 1.15,
         }
     }
