@@ -16,7 +16,8 @@ pub const SCAN_V1: u8 = 1;
 /// ever wrote it empty, so a v1 blob reads as "no signature" and a non-empty one is refused.
 pub const SIGNATURE_V1: u8 = 1;
 /// Signature encoding v2: the version byte alone for "no signature", else followed by the
-/// signature's own encoding ([`Signature::to_bytes`]: its version, bands, coeffs, f32 values).
+/// signature's own encoding ([`Signature::to_bytes`]: its version, kind, bands, coeffs, f32
+/// values).
 pub const SIGNATURE_V2: u8 = 2;
 /// Version of a grid chunk: zlib-compressed i8 cells, row-major.
 pub const GRID_CHUNK_V1: u8 = 1;

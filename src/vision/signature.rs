@@ -62,6 +62,7 @@ impl SignatureKind {
         }
     }
 
+    /// The kind an encoding's code byte names.
     fn from_code(code: u8) -> Result<Self, SignatureError> {
         match code {
             0 => Ok(SignatureKind::GreyRaw),
