@@ -220,33 +220,10 @@ impl Signature {
         let Some(sums) = band_sums(img, bands, cols) else {
             return blank;
         };
-        let fft = FftPlanner::<f64>::new().plan_fft_forward(cols);
-        let signals: Option<Vec<Vec<f64>>> = match cfg.kind {
-            SignatureKind::GreyRaw | SignatureKind::Grey => {
-                let grey: Vec<f64> = sums.iter().map(|s| (s[0] + s[1] + s[2]) / 3.0).collect();
-                let mean = grey.iter().sum::<f64>() / grey.len() as f64;
-                if mean < MIN_MEAN_GREY {
-                    None
-                } else if cfg.kind == SignatureKind::Grey {
-                    let scale = 1.0 / (cols as f64 * mean);
-                    Some(vec![grey.iter().map(|g| g * scale).collect()])
-                } else {
-                    Some(vec![grey])
-                }
-            }
-            SignatureKind::LogColour => Some(
-                (0..3)
-                    .map(|c| {
-                        let logs: Vec<f64> =
-                            sums.iter().map(|s| (s[c] + LOG_OFFSET).ln()).collect();
-                        standardised(&logs, cols as f64)
-                    })
-                    .collect(),
-            ),
-        };
-        let Some(signals) = signals else {
+        let Some(signals) = signals(&sums, cfg) else {
             return blank;
         };
+        let fft = FftPlanner::<f64>::new().plan_fft_forward(cols);
         let m = usize::from(cfg.coeffs);
         let mut values = Vec::with_capacity(rows * m);
         for signal in &signals {
@@ -378,6 +355,34 @@ impl Signature {
             coeffs,
             values,
         })
+    }
+}
+
+/// The signals the DFT reads, one `bands × columns` array per channel of the kind (`None`: too
+/// dark for a grey signature).
+fn signals(sums: &[[f64; 3]], cfg: &SignatureConfig) -> Option<Vec<Vec<f64>>> {
+    let cols = usize::from(cfg.columns);
+    match cfg.kind {
+        SignatureKind::GreyRaw | SignatureKind::Grey => {
+            let grey: Vec<f64> = sums.iter().map(|s| (s[0] + s[1] + s[2]) / 3.0).collect();
+            let mean = grey.iter().sum::<f64>() / grey.len() as f64;
+            if mean < MIN_MEAN_GREY {
+                None
+            } else if cfg.kind == SignatureKind::Grey {
+                let scale = 1.0 / (cols as f64 * mean);
+                Some(vec![grey.iter().map(|g| g * scale).collect()])
+            } else {
+                Some(vec![grey])
+            }
+        }
+        SignatureKind::LogColour => Some(
+            (0..3)
+                .map(|c| {
+                    let logs: Vec<f64> = sums.iter().map(|s| (s[c] + LOG_OFFSET).ln()).collect();
+                    standardised(&logs, cols as f64)
+                })
+                .collect(),
+        ),
     }
 }
 
