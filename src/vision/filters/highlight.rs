@@ -1,12 +1,16 @@
 //! Highlight (specular) filter (§4): dark channel (3×3 min of the min channel), valley-emphasis
 //! threshold with a floor and a maximum area, then specular-to-diffuse with the maximum diffuse
 //! chromaticity propagated from neighbouring diffuse pixels, or the offset fallback.
+//! Beyond §4 (the default, `local`): candidates are where the dark channel rises `local_delta`
+//! above its opening (a local background), and a candidate component is kept only if its mean
+//! exceeds its ring's by a near-equal positive amount in every channel, as white light adds.
 
 use serde::{Deserialize, Serialize};
 
 use super::bands::{Bands, for_each_band_mut, map_bands};
-use super::components::label_8;
+use super::components::{Labels, label_8};
 use super::morphology::dilate3;
+use super::shadow::ring_labels;
 use super::threshold::valley_emphasis;
 use super::{FilterError, Mask};
 use crate::sensors::RgbImage;
@@ -21,6 +25,18 @@ pub struct HighlightConfig {
     pub dark_px: u8,
     pub sat_px: u8,
     pub eps_lambda: f64,
+    /// Local test instead of §4's global threshold (false: §4 as printed).
+    pub local: bool,
+    /// Radius (px) of the dark channel's opening that serves as the local background.
+    pub local_radius_px: usize,
+    /// Smallest rise (grey levels) of the dark channel above its local background.
+    pub local_delta: u8,
+    /// Smallest mean rise of a component over its ring in its weakest channel.
+    pub min_ring_delta: f64,
+    /// Largest (max − min) of the per-channel rises over the ring, as a fraction of the max.
+    pub max_delta_spread: f64,
+    /// Fewest ring pixels a component needs to be judged.
+    pub min_ring_px: usize,
 }
 
 impl Default for HighlightConfig {
@@ -32,6 +48,12 @@ impl Default for HighlightConfig {
             dark_px: 20,
             sat_px: 250,
             eps_lambda: 0.03,
+            local: true,
+            local_radius_px: 32,
+            local_delta: 30,
+            min_ring_delta: 35.0,
+            max_delta_spread: 0.3,
+            min_ring_px: 8,
         }
     }
 }
@@ -49,6 +71,12 @@ impl HighlightConfig {
         if !(0.0..1.0 / 3.0).contains(&self.eps_lambda) {
             return bad("eps_lambda", "must be in [0, 1/3)");
         }
+        if self.local_radius_px > 256 {
+            return bad("local_radius_px", "must be at most 256");
+        }
+        if !(0.0..=1.0).contains(&self.max_delta_spread) {
+            return bad("max_delta_spread", "must be in [0, 1]");
+        }
         Ok(())
     }
 }
@@ -61,6 +89,8 @@ pub enum HighlightVerdict {
     NoThreshold,
     BelowFloor,
     MaskTooLarge,
+    /// Local test: no candidate component rose over its ring like a white highlight.
+    NoneKept,
 }
 
 /// What the highlight filter did to one frame.
@@ -164,26 +194,77 @@ pub fn highlight_filter(
 ) -> Result<HighlightOutput, FilterError> {
     cfg.validate()?;
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let n = w * h;
     let raw = img.as_raw();
-    let r = cfg.patch_radius_px;
-    // Step 1: min channel, horizontal then vertical min filter.
+    let dark = dark_channel(raw, w, h, cfg.patch_radius_px, bands);
+    let (found, mut report) = if cfg.local {
+        local_mask(raw, &dark, w, h, cfg, bands)
+    } else {
+        global_mask(&dark, w, h, cfg, bands)
+    };
+    drop(dark);
+    let Some((mask, labels)) = found else {
+        return Ok(HighlightOutput {
+            image: img.clone(),
+            mask: Mask::empty(w, h),
+            report,
+        });
+    };
+    let (image, counts) = correct(raw, &mask, &labels, w, h, cfg, bands)?;
+    report.masked_px = mask.iter().filter(|&&m| m != 0).count();
+    [
+        report.chromatic_px,
+        report.fallback_px,
+        report.pixels_changed,
+    ] = counts;
+    Ok(HighlightOutput {
+        image,
+        mask: Mask::from_bits(w, h, mask),
+        report,
+    })
+}
+
+/// A report with the given threshold fields and verdict, nothing corrected yet.
+fn blank_report(t: Option<u8>, top: Option<u8>, verdict: HighlightVerdict) -> HighlightReport {
+    HighlightReport {
+        dark_threshold: t,
+        valley_top: top,
+        verdict,
+        components: 0,
+        masked_px: 0,
+        chromatic_px: 0,
+        fallback_px: 0,
+        pixels_changed: 0,
+    }
+}
+
+/// A highlight mask (0/1 per pixel) and its component labels, if the frame has highlights.
+type Found = Option<(Vec<u8>, Labels)>;
+
+/// §4 step 1: the min channel, then its (2r+1)² min filter.
+fn dark_channel(raw: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
+    let n = w * h;
+    let mut mins = vec![0u8; n];
+    for_each_band_mut(&mut mins, w.max(1), bands, |rows, out| {
+        let px = &raw[rows.start * w * 3..rows.end * w * 3];
+        for (m, p) in out.iter_mut().zip(px.chunks_exact(3)) {
+            *m = p[0].min(p[1]).min(p[2]);
+        }
+    });
+    min_filter_2d(&mins, w, h, r, bands)
+}
+
+/// The (2r+1)² min filter (window clipped at the border): van Herk rows, then a column pass.
+fn min_filter_2d(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
+    let n = w * h;
     let mut horiz = vec![0u8; n];
     for_each_band_mut(&mut horiz, w.max(1), bands, |rows, out| {
         let (mut g, mut hb) = (Vec::new(), Vec::new());
-        let mut mins = vec![0u8; w];
         for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
-            for (m, p) in mins
-                .iter_mut()
-                .zip(raw[v * w * 3..(v + 1) * w * 3].chunks_exact(3))
-            {
-                *m = p[0].min(p[1]).min(p[2]);
-            }
-            min_filter_1d(&mins, r, row_out, &mut g, &mut hb);
+            min_filter_1d(&src[v * w..(v + 1) * w], r, row_out, &mut g, &mut hb);
         }
     });
-    let mut dark = vec![0u8; n];
-    for_each_band_mut(&mut dark, w.max(1), bands, |rows, out| {
+    let mut out = vec![0u8; n];
+    for_each_band_mut(&mut out, w.max(1), bands, |rows, out| {
         for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
             row_out.copy_from_slice(&horiz[v * w..(v + 1) * w]);
             for nv in v.saturating_sub(r)..(v + r + 1).min(h) {
@@ -195,8 +276,71 @@ pub fn highlight_filter(
             }
         }
     });
-    drop(horiz);
-    // Step 2: valley-emphasis threshold of the dark-channel histogram, with the guards.
+    out
+}
+
+/// The grey-level opening (min filter, then max filter, both (2r+1)²): the local background
+/// under bright structures narrower than the window.
+fn opening(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
+    let eroded = min_filter_2d(src, w, h, r, bands);
+    let inv: Vec<u8> = eroded.iter().map(|&x| 255 - x).collect();
+    drop(eroded);
+    let mut out = min_filter_2d(&inv, w, h, r, bands);
+    for x in &mut out {
+        *x = 255 - *x;
+    }
+    out
+}
+
+/// The grey-level closing (max filter, then min filter, both (2r+1)²): fills dark lines.
+fn closing(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
+    let inv: Vec<u8> = src.iter().map(|&x| 255 - x).collect();
+    let mut dilated = min_filter_2d(&inv, w, h, r, bands);
+    for x in &mut dilated {
+        *x = 255 - *x;
+    }
+    min_filter_2d(&dilated, w, h, r, bands)
+}
+
+/// Opening of radius ≈ `r` px computed on a `COARSE`× min-pooled copy and read back by
+/// nearest neighbour: a cheap background under bright structures narrower than ~2r.
+fn coarse_opening(src: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
+    let (cw, ch) = (w.div_ceil(COARSE), h.div_ceil(COARSE));
+    let mut small = vec![255u8; cw * ch];
+    for v in 0..h {
+        let row = &src[v * w..(v + 1) * w];
+        let dst = &mut small[v / COARSE * cw..(v / COARSE + 1) * cw];
+        for (u, &x) in row.iter().enumerate() {
+            let d = &mut dst[u / COARSE];
+            *d = (*d).min(x);
+        }
+    }
+    let opened = opening(&small, cw, ch, r.div_ceil(COARSE), Bands::SERIAL);
+    let mut out = vec![0u8; w * h];
+    for (v, row) in out.chunks_exact_mut(w.max(1)).enumerate() {
+        let srow = &opened[v / COARSE * cw..(v / COARSE + 1) * cw];
+        for (u, o) in row.iter_mut().enumerate() {
+            *o = srow[u / COARSE];
+        }
+    }
+    out
+}
+
+/// Radius (px) of the closing that fills grout lines before the local test.
+const CLOSE_RADIUS_PX: usize = 2;
+/// Downsampling factor of the local background.
+const COARSE: usize = 4;
+
+/// §4 step 2: valley-emphasis threshold of the dark channel's histogram, with the floor and
+/// the maximum area; the mask is dilated back by r_p.
+fn global_mask(
+    dark: &[u8],
+    w: usize,
+    h: usize,
+    cfg: &HighlightConfig,
+    bands: Bands,
+) -> (Found, HighlightReport) {
+    let n = w * h;
     let mut hist = [0u64; 256];
     for part in map_bands(h, bands, |rows| {
         let mut hh = [0u64; 256];
@@ -224,32 +368,140 @@ pub fn highlight_filter(
         _ if masked_px as f64 > cfg.max_mask_frac * n as f64 => HighlightVerdict::MaskTooLarge,
         _ => HighlightVerdict::Highlights,
     };
-    let mut report = HighlightReport {
-        dark_threshold: t,
-        valley_top,
-        verdict,
-        components: 0,
-        masked_px: 0,
-        chromatic_px: 0,
-        fallback_px: 0,
-        pixels_changed: 0,
-    };
+    let mut report = blank_report(t, valley_top, verdict);
     let (Some(t), HighlightVerdict::Highlights) = (t, verdict) else {
-        return Ok(HighlightOutput {
-            image: img.clone(),
-            mask: Mask::empty(w, h),
-            report,
-        });
+        return (None, report);
     };
     let mut mask: Vec<u8> = dark.iter().map(|&d| u8::from(d > t)).collect();
-    drop(dark);
     // The min filter erodes a highlight by r_p; dilating back by r_p restores its extent, so
     // its still-specular rim is corrected and not taken as a diffuse source.
-    for _ in 0..r {
+    for _ in 0..cfg.patch_radius_px {
         mask = dilate3(&mask, w, h, bands);
     }
-    let masked_px = mask.iter().filter(|&&m| m != 0).count();
     let labels = label_8(&mask, w, h, bands);
+    report.components = labels.count;
+    (Some((mask, labels)), report)
+}
+
+/// Local test: candidates rise `local_delta` over the dark channel's opening (dilated back by
+/// r_p); a component stays if its rise over its ring is white (see [`white_rise`]).
+fn local_mask(
+    raw: &[u8],
+    dark: &[u8],
+    w: usize,
+    h: usize,
+    cfg: &HighlightConfig,
+    bands: Bands,
+) -> (Found, HighlightReport) {
+    // Close the dark channel first, so grout lines and thin dark edges do not split a highlight
+    // or pull the background down.
+    let closed = closing(dark, w, h, CLOSE_RADIUS_PX, bands);
+    let bg = coarse_opening(&closed, w, h, cfg.local_radius_px);
+    let delta = u16::from(cfg.local_delta);
+    let mut mask: Vec<u8> = closed
+        .iter()
+        .zip(&bg)
+        .map(|(&d, &b)| u8::from(u16::from(d) >= u16::from(b) + delta))
+        .collect();
+    drop(bg);
+    for _ in 0..cfg.patch_radius_px {
+        mask = dilate3(&mask, w, h, bands);
+    }
+    let mut labels = label_8(&mask, w, h, bands);
+    let all = vec![true; labels.count + 1];
+    let ring = ring_labels(&mask, &labels, &all, w, h, RING_GAP_PX, RING_WIDTH_PX);
+    let comp = label_sums(raw, &labels.labels, w, h, labels.count, cfg.sat_px, bands);
+    let ring_s = label_sums(raw, &ring, w, h, labels.count, cfg.sat_px, bands);
+    let keep: Vec<bool> = comp
+        .iter()
+        .zip(&ring_s)
+        .map(|(c, r)| white_rise(c, r, cfg))
+        .collect();
+    for (m, l) in mask.iter_mut().zip(labels.labels.iter_mut()) {
+        if !keep[*l as usize] {
+            *m = 0;
+            *l = 0;
+        }
+    }
+    let masked = mask.iter().filter(|&&m| m != 0).count();
+    let verdict = if masked == 0 {
+        HighlightVerdict::NoneKept
+    } else if masked as f64 > cfg.max_mask_frac * (w * h) as f64 {
+        HighlightVerdict::MaskTooLarge
+    } else {
+        HighlightVerdict::Highlights
+    };
+    let mut report = blank_report(None, None, verdict);
+    report.components = keep[1..].iter().filter(|&&k| k).count();
+    let found = (verdict == HighlightVerdict::Highlights).then_some((mask, labels));
+    (found, report)
+}
+
+/// BFS depth of a component's ring: pixels at gap < d ≤ gap + width from it.
+const RING_GAP_PX: usize = 1;
+const RING_WIDTH_PX: usize = 3;
+
+/// Exact per-label pixel count, channel sums and clipped count: `[n, ΣR, ΣG, ΣB, n_sat]`.
+fn label_sums(
+    raw: &[u8],
+    labels: &[u32],
+    w: usize,
+    h: usize,
+    count: usize,
+    sat: u8,
+    bands: Bands,
+) -> Vec<[u64; 5]> {
+    let parts = map_bands(h, bands, |rows| {
+        let mut s = vec![[0u64; 5]; count + 1];
+        for p in rows.start * w..rows.end * w {
+            let l = labels[p] as usize;
+            if l != 0 {
+                let px = &raw[p * 3..p * 3 + 3];
+                s[l][0] += 1;
+                for c in 0..3 {
+                    s[l][c + 1] += u64::from(px[c]);
+                }
+                s[l][4] += u64::from(px.iter().any(|&c| c >= sat));
+            }
+        }
+        s
+    });
+    let mut total = vec![[0u64; 5]; count + 1];
+    for part in &parts {
+        for (t, x) in total.iter_mut().zip(part) {
+            for k in 0..5 {
+                t[k] += x[k];
+            }
+        }
+    }
+    total
+}
+
+/// Whether a component (sums `comp`) rises over its ring (sums `ring`) like added white light:
+/// every channel by at least `min_ring_delta`, and the rises nearly equal (`max_delta_spread`).
+fn white_rise(comp: &[u64; 5], ring: &[u64; 5], cfg: &HighlightConfig) -> bool {
+    if comp[0] == 0 || (ring[0] as usize) < cfg.min_ring_px.max(1) {
+        return false;
+    }
+    let d = [1, 2, 3].map(|c| comp[c] as f64 / comp[0] as f64 - ring[c] as f64 / ring[0] as f64);
+    let (lo, hi) = (d[0].min(d[1]).min(d[2]), d[0].max(d[1]).max(d[2]));
+    let white = lo >= cfg.min_ring_delta && hi - lo <= cfg.max_delta_spread * hi;
+    // A mostly clipped component is a lamp or a white emitter seen directly, not a reflection.
+    white && 2 * comp[4] <= comp[0]
+}
+
+/// §4 steps 3–5 on the masked pixels: Λ_max from diffuse neighbours spread by BFS, m_ref per
+/// component, then specular-to-diffuse; returns the image and [chromatic, fallback, changed].
+fn correct(
+    raw: &[u8],
+    mask: &[u8],
+    labels: &Labels,
+    w: usize,
+    h: usize,
+    cfg: &HighlightConfig,
+    bands: Bands,
+) -> Result<(RgbImage, [usize; 3]), FilterError> {
+    let n = w * h;
     // Steps 3–4: sources are unmasked, not dark, not clipped; Λ_max spreads into the mask by BFS.
     let is_source = |p: usize| {
         let px = &raw[p * 3..p * 3 + 3];
@@ -329,7 +581,7 @@ pub fn highlight_filter(
         })
         .collect();
     // Step 5: specular-to-diffuse per masked pixel.
-    let mut out = raw.clone();
+    let mut out = raw.to_vec();
     let third = 1.0 / 3.0;
     let counts = std::sync::Mutex::new([0usize; 3]);
     for_each_band_mut(&mut out, w * 3, bands, |rows, px| {
@@ -362,19 +614,10 @@ pub fn highlight_filter(
             }
         }
     });
-    let [chromatic_px, fallback_px, pixels_changed] = counts.into_inner().unwrap_or([0; 3]);
-    report.components = labels.count;
-    report.masked_px = masked_px;
-    report.chromatic_px = chromatic_px;
-    report.fallback_px = fallback_px;
-    report.pixels_changed = pixels_changed;
+    let counts = counts.into_inner().unwrap_or([0; 3]);
     let image = RgbImage::from_raw(w as u32, h as u32, out)
         .ok_or_else(|| FilterError::config("image", "buffer does not match its size"))?;
-    Ok(HighlightOutput {
-        image,
-        mask: Mask::from_bits(w, h, mask),
-        report,
-    })
+    Ok((image, counts))
 }
 
 /// The in-image 8-neighbours of (u, v), as pixel indices, in a fixed order.
@@ -514,5 +757,62 @@ mod tests {
             )
             .is_ok()
         );
+    }
+
+    /// A brown tiled floor (dark grout every 16 px) with `add` on a disc of radius 12.
+    fn floor_with_disc(add: [f64; 3]) -> RgbImage {
+        RgbImage::from_fn(160, 120, |u, v| {
+            let d2 = (u as i32 - 80).pow(2) + (v as i32 - 60).pow(2);
+            let grout = u % 16 == 0 || v % 16 == 0;
+            let base = if grout {
+                [90.0, 65.0, 55.0]
+            } else {
+                [150.0, 112.0, 94.0]
+            };
+            let shade = 0.9 + 0.1 * ((u * 3 + v) % 5) as f64 / 5.0;
+            let a = if d2 < 144 { add } else { [0.0; 3] };
+            Rgb([0, 1, 2].map(|c| (base[c] * shade + a[c]).round().min(255.0) as u8))
+        })
+    }
+
+    #[test]
+    fn local_white_offset_on_a_coloured_floor_is_found() {
+        let img = floor_with_disc([60.0; 3]);
+        let cfg = HighlightConfig::default();
+        let out = highlight_filter(&img, &cfg, Bands::SERIAL).unwrap();
+        assert_eq!(out.report.verdict, HighlightVerdict::Highlights);
+        let n = out.mask.count();
+        assert!((300..=560).contains(&n), "{n}");
+        assert!(out.mask.get(60 * 160 + 80));
+        assert!(!out.mask.get(10 * 160 + 10));
+        assert_eq!(highlight_filter(&img, &cfg, Bands::new(4)).unwrap(), out);
+    }
+
+    #[test]
+    fn local_brighter_patch_of_another_colour_is_rejected() {
+        let img = floor_with_disc([80.0, 45.0, 15.0]);
+        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0, "{:?}", out.report);
+        assert_eq!(out.report.verdict, HighlightVerdict::NoneKept);
+        assert_eq!(out.image, img);
+    }
+
+    #[test]
+    fn local_floor_without_highlights_gives_an_empty_mask() {
+        let img = floor_with_disc([0.0; 3]);
+        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0, "{:?}", out.report);
+        assert_eq!(out.image, img);
+    }
+
+    #[test]
+    fn global_path_still_reachable() {
+        let cfg = HighlightConfig {
+            local: false,
+            ..HighlightConfig::default()
+        };
+        let out = highlight_filter(&wall_with_spot(true), &cfg, Bands::SERIAL).unwrap();
+        assert_eq!(out.report.verdict, HighlightVerdict::Highlights);
+        assert!(out.report.dark_threshold.is_some());
     }
 }

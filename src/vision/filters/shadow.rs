@@ -570,7 +570,7 @@ fn merge_moments(parts: Vec<Vec<Moments>>, count: usize) -> Vec<Moments> {
 
 /// Ring ownership: non-shadow pixels whose 8-neighbour BFS depth d from a kept component
 /// satisfies gap < d ≤ gap + width, labelled with the component that reached them first.
-fn ring_labels(
+pub(super) fn ring_labels(
     mask: &[u8],
     labels: &Labels,
     kept: &[bool],
