@@ -49,6 +49,13 @@ fn filters(c: &mut Criterion) {
     g.bench_function("highlight only serial", |b| {
         b.iter(|| highlight_filter(black_box(&img), &HighlightConfig::default(), Bands::SERIAL))
     });
+    let local = HighlightConfig {
+        local: true,
+        ..HighlightConfig::default()
+    };
+    g.bench_function("highlight only serial, local test", |b| {
+        b.iter(|| highlight_filter(black_box(&img), &local, Bands::SERIAL))
+    });
     g.bench_function("shadow+highlight 2 bands, 1 thread", |b| {
         b.iter(|| one.install(|| both(black_box(&img), Bands::new(2))))
     });

@@ -1,7 +1,7 @@
 //! Highlight (specular) filter (§4): dark channel (3×3 min of the min channel), valley-emphasis
 //! threshold with a floor and a maximum area, then specular-to-diffuse with the maximum diffuse
 //! chromaticity propagated from neighbouring diffuse pixels, or the offset fallback.
-//! Beyond §4 (the default, `local`): candidates are where the dark channel rises `local_delta`
+//! Beyond §4 (`local`, off by default): candidates are where the dark channel rises `local_delta`
 //! above its opening (a local background), and a candidate component is kept only if its mean
 //! exceeds its ring's by a near-equal positive amount in every channel, as white light adds.
 
@@ -25,7 +25,9 @@ pub struct HighlightConfig {
     pub dark_px: u8,
     pub sat_px: u8,
     pub eps_lambda: f64,
-    /// Local test instead of §4's global threshold (false: §4 as printed).
+    /// Local test instead of §4's global threshold. Off by default: in the simulator it finds
+    /// 9 % of the highlights (IoU 0.07) but costs place recognition 1.7 points of recall@1,
+    /// and it takes 8.6 ms at 640×480 against §4's 0.5 ms.
     pub local: bool,
     /// Radius (px) of the dark channel's opening that serves as the local background.
     pub local_radius_px: usize,
@@ -48,7 +50,7 @@ impl Default for HighlightConfig {
             dark_px: 20,
             sat_px: 250,
             eps_lambda: 0.03,
-            local: true,
+            local: false,
             local_radius_px: 32,
             local_delta: 30,
             min_ring_delta: 35.0,
@@ -775,10 +777,18 @@ mod tests {
         })
     }
 
+    /// The defaults with the local test on.
+    fn local() -> HighlightConfig {
+        HighlightConfig {
+            local: true,
+            ..HighlightConfig::default()
+        }
+    }
+
     #[test]
     fn local_white_offset_on_a_coloured_floor_is_found() {
         let img = floor_with_disc([60.0; 3]);
-        let cfg = HighlightConfig::default();
+        let cfg = local();
         let out = highlight_filter(&img, &cfg, Bands::SERIAL).unwrap();
         assert_eq!(out.report.verdict, HighlightVerdict::Highlights);
         let n = out.mask.count();
@@ -791,7 +801,7 @@ mod tests {
     #[test]
     fn local_brighter_patch_of_another_colour_is_rejected() {
         let img = floor_with_disc([80.0, 45.0, 15.0]);
-        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
         assert_eq!(out.mask.count(), 0, "{:?}", out.report);
         assert_eq!(out.report.verdict, HighlightVerdict::NoneKept);
         assert_eq!(out.image, img);
@@ -800,7 +810,7 @@ mod tests {
     #[test]
     fn local_floor_without_highlights_gives_an_empty_mask() {
         let img = floor_with_disc([0.0; 3]);
-        let out = highlight_filter(&img, &HighlightConfig::default(), Bands::SERIAL).unwrap();
+        let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
         assert_eq!(out.mask.count(), 0, "{:?}", out.report);
         assert_eq!(out.image, img);
     }
