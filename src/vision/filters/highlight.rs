@@ -816,6 +816,19 @@ mod tests {
     }
 
     #[test]
+    fn local_test_takes_images_smaller_than_its_windows() {
+        for (w, h) in [(1, 1), (3, 2), (7, 1), (1, 9), (5, 5)] {
+            let img =
+                RgbImage::from_fn(w, h, |u, v| Rgb([200 + (u % 3) as u8, 150, 120 + v as u8]));
+            let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
+            assert_eq!(
+                highlight_filter(&img, &local(), Bands::new(3)).unwrap(),
+                out
+            );
+        }
+    }
+
+    #[test]
     fn global_path_still_reachable() {
         let cfg = HighlightConfig {
             local: false,
