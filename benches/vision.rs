@@ -74,9 +74,7 @@ fn signature(c: &mut Criterion) {
     c.bench_function("signature_640x480", |b| {
         b.iter(|| Signature::from_image(black_box(&img), &cfg))
     });
-    let d = SignatureConfig::default();
-    let grey = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), SignatureKind::Grey)
-        .expect("the default shape is valid");
+    let grey = SignatureConfig::of_kind(SignatureKind::Grey);
     c.bench_function("signature_640x480 grey", |b| {
         b.iter(|| Signature::from_image(black_box(&img), &grey))
     });

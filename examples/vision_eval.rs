@@ -244,10 +244,7 @@ fn main() -> Result<()> {
         println!();
     }
     if !args.no_recall {
-        let kind: SignatureKind = serde_json::from_value(serde_json::json!(args.signature))
-            .with_context(|| format!("unknown signature kind {}", args.signature))?;
-        let d = SignatureConfig::default();
-        let sig = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), kind)?;
+        let sig = SignatureConfig::of_kind(args.signature.parse::<SignatureKind>()?);
         let (day1, _) = Scenario::sessions(&base)?;
         let kf = keyframes(&day1, args.keyframe_m);
         let refs = frames_at(&day1, &kf)?;

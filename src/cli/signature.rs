@@ -37,10 +37,7 @@ fn load(path: &Path, filtered: bool) -> anyhow::Result<RgbImage> {
 }
 
 pub fn run(args: SignatureArgs) -> anyhow::Result<()> {
-    let kind: SignatureKind = serde_json::from_value(serde_json::json!(args.kind))
-        .map_err(|_| anyhow::anyhow!("unknown signature kind {:?}", args.kind))?;
-    let d = SignatureConfig::default();
-    let cfg = SignatureConfig::new(d.bands(), d.columns(), d.coeffs(), kind)?;
+    let cfg = SignatureConfig::of_kind(args.kind.parse::<SignatureKind>()?);
     let a = Signature::from_image(&load(&args.a, args.filtered)?, &cfg);
     let b = Signature::from_image(&load(&args.b, args.filtered)?, &cfg);
     let (d, s) = (dis(&a, &b), sim_abs(&a, &b));

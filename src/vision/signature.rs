@@ -52,6 +52,21 @@ pub enum SignatureKind {
     LogColour,
 }
 
+impl std::str::FromStr for SignatureKind {
+    type Err = SignatureError;
+    /// The kind by its name in JSON: `grey_raw`, `grey` or `log_colour`.
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        match name {
+            "grey_raw" => Ok(SignatureKind::GreyRaw),
+            "grey" => Ok(SignatureKind::Grey),
+            "log_colour" => Ok(SignatureKind::LogColour),
+            _ => Err(SignatureError::Config(format!(
+                "unknown signature kind {name:?} (grey_raw, grey or log_colour)"
+            ))),
+        }
+    }
+}
+
 impl SignatureKind {
     /// The kind's code in the binary encoding.
     fn code(self) -> u8 {
@@ -162,6 +177,14 @@ impl SignatureConfig {
             coeffs,
             kind,
         })
+    }
+
+    /// The default shape (§11) with signatures of `kind`.
+    pub fn of_kind(kind: SignatureKind) -> Self {
+        Self {
+            kind,
+            ..Self::default()
+        }
     }
 
     pub fn bands(&self) -> u16 {
@@ -550,7 +573,7 @@ mod tests {
 
     #[test]
     fn normalised_grey_signature_ignores_global_gain() {
-        let cfg = SignatureConfig::new(16, 128, 16, SignatureKind::Grey).unwrap();
+        let cfg = SignatureConfig::of_kind(SignatureKind::Grey);
         let img = RgbImage::from_fn(640, 480, |u, v| {
             let g = ((u * 7 + v * 3) % 97 + 20) as u8;
             Rgb([g, g / 2 + 10, g])
@@ -595,7 +618,7 @@ mod tests {
         let img = textured(320, 240);
         let noisy = brighter(&img, 10.0);
         let colour = SignatureConfig::default();
-        let grey = SignatureConfig::new(16, 128, 16, SignatureKind::Grey).unwrap();
+        let grey = SignatureConfig::of_kind(SignatureKind::Grey);
         let sim_of = |cfg: &SignatureConfig| {
             sim_abs(
                 &Signature::from_image(&img, cfg),
@@ -644,7 +667,7 @@ mod tests {
     #[test]
     fn black_and_empty_images_give_blank_signatures() {
         for kind in [SignatureKind::Grey, SignatureKind::LogColour] {
-            let cfg = SignatureConfig::new(16, 128, 16, kind).unwrap();
+            let cfg = SignatureConfig::of_kind(kind);
             assert!(Signature::from_image(&RgbImage::new(64, 48), &cfg).is_blank());
             assert!(Signature::from_image(&RgbImage::new(0, 0), &cfg).is_blank());
             let tiny = RgbImage::from_fn(3, 2, |u, v| Rgb([100 + u as u8, 90, 80 + v as u8]));
@@ -655,6 +678,26 @@ mod tests {
         // A uniform image has no contrast in any channel: nothing to recognise it by.
         let flat = RgbImage::from_pixel(320, 240, Rgb([100, 100, 100]));
         assert!(Signature::from_image(&flat, &SignatureConfig::default()).is_blank());
+    }
+
+    #[test]
+    fn kinds_parse_from_their_json_names() {
+        for kind in [
+            SignatureKind::GreyRaw,
+            SignatureKind::Grey,
+            SignatureKind::LogColour,
+        ] {
+            let name = serde_json::to_value(kind).unwrap();
+            assert_eq!(name.as_str().unwrap().parse::<SignatureKind>(), Ok(kind));
+        }
+        assert!(matches!(
+            "sepia".parse::<SignatureKind>(),
+            Err(SignatureError::Config(m)) if m.contains("sepia")
+        ));
+        assert_eq!(
+            SignatureConfig::of_kind(SignatureKind::LogColour),
+            SignatureConfig::default()
+        );
     }
 
     #[test]
