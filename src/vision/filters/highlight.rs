@@ -284,9 +284,12 @@ fn min_filter_2d(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<
 /// The grey-level opening (min filter, then max filter, both (2r+1)²): the local background
 /// under bright structures narrower than the window.
 fn opening(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
-    let eroded = min_filter_2d(src, w, h, r, bands);
-    let inv: Vec<u8> = eroded.iter().map(|&x| 255 - x).collect();
-    drop(eroded);
+    max_filter_2d(&min_filter_2d(src, w, h, r, bands), w, h, r, bands)
+}
+
+/// The (2r+1)² max filter, clipped at the borders: the min filter of the inverted image.
+pub(super) fn max_filter_2d(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
+    let inv: Vec<u8> = src.iter().map(|&x| 255 - x).collect();
     let mut out = min_filter_2d(&inv, w, h, r, bands);
     for x in &mut out {
         *x = 255 - *x;
@@ -296,12 +299,7 @@ fn opening(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
 
 /// The grey-level closing (max filter, then min filter, both (2r+1)²): fills dark lines.
 fn closing(src: &[u8], w: usize, h: usize, r: usize, bands: Bands) -> Vec<u8> {
-    let inv: Vec<u8> = src.iter().map(|&x| 255 - x).collect();
-    let mut dilated = min_filter_2d(&inv, w, h, r, bands);
-    for x in &mut dilated {
-        *x = 255 - *x;
-    }
-    min_filter_2d(&dilated, w, h, r, bands)
+    min_filter_2d(&max_filter_2d(src, w, h, r, bands), w, h, r, bands)
 }
 
 /// Opening of radius ≈ `r` px computed on a `COARSE`× min-pooled copy and read back by

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::bands::{Bands, for_each_band_mut, map_bands};
 use super::components::{Labels, label_8};
-use super::highlight::min_filter_1d;
+use super::highlight::max_filter_2d;
 use super::hsi::pixel_ndi_bin;
 use super::morphology::open3;
 use super::threshold::otsu;
@@ -427,43 +427,14 @@ fn add_local_dark(
     cfg: &ShadowConfig,
     bands: Bands,
 ) {
-    let r = cfg.local_radius_px;
-    // Inverted intensity, so the min filter is a max filter of the intensity.
-    let mut inv = vec![0u8; w * h];
-    for_each_band_mut(&mut inv, w, bands, |rows, out| {
-        let px = &raw[rows.start * w * 3..rows.end * w * 3];
-        for (o, p) in out.iter_mut().zip(px.chunks_exact(3)) {
-            *o = 255 - intensity(p);
-        }
-    });
-    let mut horiz = vec![0u8; w * h];
-    for_each_band_mut(&mut horiz, w, bands, |rows, out| {
-        let (mut g, mut hb) = (Vec::new(), Vec::new());
-        for (v, row_out) in rows.zip(out.chunks_exact_mut(w)) {
-            min_filter_1d(&inv[v * w..(v + 1) * w], r, row_out, &mut g, &mut hb);
-        }
-    });
-    drop(inv);
+    let grey: Vec<u8> = raw.chunks_exact(3).map(intensity).collect();
+    let brightest = max_filter_2d(&grey, w, h, cfg.local_radius_px, bands);
     let ratio = (cfg.local_ratio * 1024.0).round() as u32;
-    for_each_band_mut(mask, w, bands, |rows, out| {
-        let (lo, hi) = (rows.start.saturating_sub(r), (rows.end + r).min(h));
-        let (mut g, mut hb) = (Vec::new(), Vec::new());
-        let (mut col, mut colmin) = (vec![0u8; hi - lo], vec![0u8; hi - lo]);
-        for u in 0..w {
-            for (c, v) in col.iter_mut().zip(lo..hi) {
-                *c = horiz[v * w + u];
-            }
-            min_filter_1d(&col, r, &mut colmin, &mut g, &mut hb);
-            for v in rows.clone() {
-                let brightest = 255 - u32::from(colmin[v - lo]);
-                let p = v * w + u;
-                let i = u32::from(intensity(&raw[p * 3..p * 3 + 3]));
-                if 1024 * i < ratio * brightest {
-                    out[p - rows.start * w] = 1;
-                }
-            }
+    for ((m, &i), &b) in mask.iter_mut().zip(&grey).zip(&brightest) {
+        if 1024 * u32::from(i) < ratio * u32::from(b) {
+            *m = 1;
         }
-    });
+    }
 }
 
 /// (R+G+B)/3, rounded.
