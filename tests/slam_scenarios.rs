@@ -9,12 +9,30 @@ use dikslam::eval::{
 use dikslam::sim::{Scenario, ScenarioKind, SimOptions};
 use dikslam::slam::{Session, SessionConfig};
 
-fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioScore {
-    let opts = SimOptions {
-        seed,
-        rate_hz: 1.0,
-        camera,
-        ..SimOptions::default()
+/// Which of the simulated robot's sensors a run feeds the session.
+#[derive(Clone, Copy, PartialEq)]
+enum Sensors {
+    Lidar,
+    LidarAndCamera,
+    /// The RGB-D camera alone (the lidar scans dropped), at 10 Hz for `duration_s`.
+    RgbdOnly {
+        duration_s: f64,
+    },
+}
+
+fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> ScenarioScore {
+    let opts = match sensors {
+        Sensors::RgbdOnly { duration_s } => SimOptions {
+            seed,
+            duration_s: Some(duration_s),
+            ..SimOptions::default()
+        },
+        _ => SimOptions {
+            seed,
+            rate_hz: 1.0,
+            camera: sensors == Sensors::LidarAndCamera,
+            ..SimOptions::default()
+        },
     };
     let sim = Scenario::new(kind, &opts).unwrap();
     let mut config = SessionConfig::preset(preset).unwrap();
@@ -23,7 +41,10 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioSco
     let mut session = Session::new(config).unwrap();
     let (mut frames, mut truth) = (Vec::new(), Vec::new());
     for f in sim.frames() {
-        let f = f.unwrap();
+        let mut f = f.unwrap();
+        if matches!(sensors, Sensors::RgbdOnly { .. }) {
+            f.frame.scan = None;
+        }
         truth.push((f.frame.stamp, f.base_truth));
         let r = session.process(f.frame).unwrap();
         frames.push((r.stamp, r.flags_kidnap()));
@@ -59,7 +80,7 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, camera: bool) -> ScenarioSco
 
 #[test]
 fn static_route_is_mapped_to_a_few_centimetres_without_false_kidnaps() {
-    let s = run(ScenarioKind::Static, 3, "dik", false);
+    let s = run(ScenarioKind::Static, 3, "dik", Sensors::Lidar);
     assert!(s.ate_rmse_m < 0.05, "ATE {}", s.ate_rmse_m);
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
@@ -68,7 +89,12 @@ fn static_route_is_mapped_to_a_few_centimetres_without_false_kidnaps() {
 /// place recognition (image signatures), and must neither raise a false kidnap nor cost accuracy.
 #[test]
 fn noisy_light_costs_no_accuracy_and_raises_no_false_kidnap() {
-    let s = run(ScenarioKind::Illumination, 3, "dik", true);
+    let s = run(
+        ScenarioKind::Illumination,
+        3,
+        "dik",
+        Sensors::LidarAndCamera,
+    );
     eprintln!(
         "illumination +10 %: ATE {:.4}, {:?}",
         s.ate_rmse_m, s.kidnaps
@@ -79,8 +105,8 @@ fn noisy_light_costs_no_accuracy_and_raises_no_false_kidnap() {
 
 /// Issue 5's kidnap target: all three carries (one along the same corridor, where the scan fit
 /// stays high) detected within 5 frames and recovered within 30.
-fn assert_every_kidnap_is_handled(camera: bool) {
-    let s = run(ScenarioKind::Kidnap, 4, "dik", camera);
+fn assert_every_kidnap_is_handled(sensors: Sensors) {
+    let s = run(ScenarioKind::Kidnap, 4, "dik", sensors);
     let k = &s.kidnaps;
     assert_eq!(k.kidnaps, 3);
     assert_eq!(k.detected_in_time, 3, "{k:?}");
@@ -90,17 +116,35 @@ fn assert_every_kidnap_is_handled(camera: bool) {
 
 #[test]
 fn every_kidnap_is_detected_and_recovered_with_lidar_only() {
-    assert_every_kidnap_is_handled(false);
+    assert_every_kidnap_is_handled(Sensors::Lidar);
 }
 
 #[test]
 fn every_kidnap_is_detected_and_recovered_with_the_camera() {
-    assert_every_kidnap_is_handled(true);
+    assert_every_kidnap_is_handled(Sensors::LidarAndCamera);
+}
+
+/// The depth camera alone sees a few metres of a 63° view: rooms where nothing is in range
+/// ahead, walls seen one at a time, an atrium with nothing in range for 30 s.
+#[test]
+fn a_depth_camera_alone_tracks_the_route_without_false_kidnaps() {
+    let s = run(
+        ScenarioKind::Static,
+        2,
+        "dik",
+        Sensors::RgbdOnly { duration_s: 120.0 },
+    );
+    eprintln!(
+        "RGB-D only, 120 s: ATE {:.3}, {:?}",
+        s.ate_rmse_m, s.kidnaps
+    );
+    assert!(s.ate_rmse_m < 0.15, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
 
 #[test]
 fn removed_objects_are_found_as_changes() {
-    let s = run(ScenarioKind::Dynamic, 5, "dik", false);
+    let s = run(ScenarioKind::Dynamic, 5, "dik", Sensors::Lidar);
     let c = &s.changes;
     assert_eq!(c.ground_truth, 21);
     let rate = c.detection_rate_percent.unwrap();

@@ -19,13 +19,46 @@ pub enum KidnapCause {
 pub struct KidnapDetector {
     bad_streak: usize,
     lost_streak: usize,
-    /// The last place elsewhere with the estimate it was found at, and how many in a row agree.
-    elsewhere: Option<(Pose2, Pose2, usize)>,
+    elsewhere: PlaceTrack,
 }
 
 /// Two places found on consecutive frames agree when each moved like the estimate did.
 const AGREE_M: f64 = 0.3;
 const AGREE_RAD: f64 = 0.17;
+
+/// The last place found, with the estimate it was found at, and how many found in a row agree:
+/// a place that is really there moves with the robot from frame to frame.
+#[derive(Debug, Clone, Default)]
+pub struct PlaceTrack(Option<(Pose2, Pose2, usize)>);
+
+impl PlaceTrack {
+    /// Feeds this frame's place (`None` breaks the run); returns how many in a row agree.
+    pub fn observe(&mut self, estimate: &Pose2, place: Option<&Pose2>) -> usize {
+        let Some(place) = place else {
+            self.0 = None;
+            return 0;
+        };
+        let count = match self.0 {
+            Some((last_estimate, last_place, n)) => {
+                let predicted = last_place.compose(&last_estimate.between(estimate));
+                let d = predicted.between(place);
+                if d.x.hypot(d.y) <= AGREE_M && d.theta.abs() <= AGREE_RAD {
+                    n + 1
+                } else {
+                    1
+                }
+            }
+            None => 1,
+        };
+        self.0 = Some((*estimate, *place, count));
+        count
+    }
+
+    /// Whether a place is being followed.
+    pub fn is_active(&self) -> bool {
+        self.0.is_some()
+    }
+}
 
 impl KidnapDetector {
     /// Feeds one frame: `best_score` is s_t (`None` for a frame skipped by the start-up rule,
@@ -65,24 +98,7 @@ impl KidnapDetector {
         estimate: &Pose2,
         place: Option<&Pose2>,
     ) -> Option<KidnapCause> {
-        let Some(place) = place else {
-            self.elsewhere = None;
-            return None;
-        };
-        let count = match self.elsewhere {
-            Some((last_estimate, last_place, n)) => {
-                let moved = last_estimate.between(estimate);
-                let predicted = last_place.compose(&moved);
-                let d = predicted.between(place);
-                if d.x.hypot(d.y) <= AGREE_M && d.theta.abs() <= AGREE_RAD {
-                    n + 1
-                } else {
-                    1
-                }
-            }
-            None => 1,
-        };
-        self.elsewhere = Some((*estimate, *place, count));
+        let count = self.elsewhere.observe(estimate, place);
         (count >= config.elsewhere_frames).then_some(KidnapCause::BetterPlaceElsewhere)
     }
 
@@ -90,7 +106,7 @@ impl KidnapDetector {
     /// so the map and the keyframes must not learn from it until the doubt clears or a kidnap
     /// is declared. Only judged frames count: a robot entering unmapped space must map it.
     pub fn suspect(&self) -> bool {
-        self.elsewhere.is_some() || self.bad_streak > 0
+        self.elsewhere.is_active() || self.bad_streak > 0
     }
 
     /// Starts counting afresh (after a kidnap has been handled).
@@ -102,6 +118,23 @@ impl KidnapDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_place_that_moves_with_the_robot_counts_up_and_one_that_jumps_starts_again() {
+        let mut track = PlaceTrack::default();
+        let step = Pose2::new(0.5, 0.0, 0.1);
+        let (mut est, mut place) = (Pose2::new(1.0, 2.0, 0.3), Pose2::new(8.0, -1.0, 2.0));
+        for n in 1..=4 {
+            assert_eq!(track.observe(&est, Some(&place)), n);
+            est = est.compose(&step);
+            place = place.compose(&step);
+        }
+        // A place 1 m off where the last one would have moved to starts a new run.
+        let jumped = place.compose(&Pose2::new(1.0, 0.0, 0.0));
+        assert_eq!(track.observe(&est, Some(&jumped)), 1);
+        assert_eq!(track.observe(&est, None), 0);
+        assert!(!track.is_active());
+    }
 
     #[test]
     fn three_bad_frames_make_a_kidnap_and_good_frames_never_do() {

@@ -99,6 +99,15 @@ impl LocalMap {
             .match_points(query, guess, window)
             .ok()
     }
+
+    /// Refines `guess` against the submap, holding the directions the query barely pins
+    /// (see `ScanReference::refine_points_holding_weak`).
+    pub fn refine_holding_weak(&self, query: &[[f64; 2]], guess: &Pose2) -> Option<MatchResult> {
+        self.reference
+            .as_ref()?
+            .refine_points_holding_weak(query, guess)
+            .ok()
+    }
 }
 
 impl Default for LocalMap {

@@ -5,7 +5,7 @@ use super::changes::{ChangeKind, ChangeRegion, ChangeTracker};
 use super::config::{ConfigError, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
 use super::keyframes::{AnchoredTrajectory, Keyframe};
-use super::kidnap::{KidnapCause, KidnapDetector};
+use super::kidnap::{KidnapCause, KidnapDetector, PlaceTrack};
 use super::likelihood_field::{BeamModel, FieldCache};
 use super::local_map::LocalMap;
 use super::loop_closure::LoopCloser;
@@ -20,7 +20,7 @@ use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::{Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
-use crate::vision::{Signature, SignatureConfig};
+use crate::vision::{Signature, SignatureConfig, sim_abs};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -197,6 +197,19 @@ const FIELD_MAX_FLIPS: usize = 100;
 /// The narrowest view the wide heading search runs on: a depth camera's 57° of plain wall
 /// matches at many headings.
 const MIN_RECOVER_FOV_RAD: f64 = 2.0 * std::f64::consts::FRAC_PI_3;
+/// How well a narrow view's match with a keyframe must pin its weakest direction to count as
+/// a place found: on the RGB-D static route, the place that drew every false relocalisation
+/// (a corner seen from the middle of a room) verified at 0.020–0.028.
+const NARROW_MIN_CONSTRAINT_RATIO: f64 = 0.05;
+
+/// Beams of a narrow view in mapped space that the particles are weighed on, at least.
+const MIN_NARROW_SCORED_BEAMS: usize = 20;
+
+/// Whether a scan sees too little around it (a depth camera) to tell places apart by geometry.
+fn is_narrow(scan: &Scan) -> bool {
+    scan.angle_max_rad() - scan.angle_min_rad < MIN_RECOVER_FOV_RAD
+}
+
 /// A search for a place elsewhere that found none is not repeated until the estimate has moved
 /// this far or turned this much, or the fit has changed this much (a carry changes the view, not
 /// the estimate): from nearly the same pose and view it finds none again, at up to 35 ms a frame.
@@ -225,6 +238,8 @@ pub struct Session {
     unconfirmed_m: Option<f64>,
     /// The estimate and fit of the last search for a place elsewhere, if it found none.
     fruitless_doubt: Option<(Pose2, f64)>,
+    /// Places a narrow view has found on the last frames: it relocalises only once they agree.
+    narrow_finds: PlaceTrack,
     keyframes: Vec<Keyframe>,
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
@@ -313,6 +328,7 @@ impl Session {
             probation_left_m: 0.0,
             unconfirmed_m: None,
             fruitless_doubt: None,
+            narrow_finds: PlaceTrack::default(),
             keyframes: Vec::new(),
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
@@ -518,6 +534,16 @@ impl Session {
         }
         let desc = ScanDescriptor::from_scan(&meas.scan, meas.mount);
         let kcfg = &self.config.keyframes;
+        // A narrow view (a depth camera's few metres of one corner) fits many places of a
+        // building; its geometric candidates count only where the image agrees too.
+        let narrow = is_narrow(&meas.scan);
+        let looks_alike = |k: &Keyframe| {
+            signature.is_some_and(|q| {
+                k.signature
+                    .as_ref()
+                    .is_some_and(|s| sim_abs(s, q) >= kcfg.signature_min_sim)
+            })
+        };
         let min_score = (kcfg.verify_min_score + 0.1).min(0.95);
         let mut verified: Vec<Relocalisation> = Vec::new();
         let mut consider = |reference: Option<usize>,
@@ -527,6 +553,7 @@ impl Session {
             let mut tries: Vec<(Candidate, SearchWindow)> = index
                 .rank(keyframes, &desc, allowed, 3)
                 .into_iter()
+                .filter(|c| !narrow || keyframes.get(c.keyframe).is_some_and(looks_alike))
                 .map(|c| (c, SearchWindow::new(1.5, 30f64.to_radians())))
                 .collect();
             if let Some(sig) = signature {
@@ -545,7 +572,8 @@ impl Session {
                     &c.guess,
                     &window,
                     &self.verifier,
-                ) {
+                ) && (!narrow || m.constraint_ratio() >= NARROW_MIN_CONSTRAINT_RATIO)
+                {
                     verified.push(Relocalisation {
                         reference,
                         keyframe: c.keyframe,
@@ -859,7 +887,14 @@ impl Session {
         } else {
             &beams
         };
-        if !scored.is_empty()
+        // A few beams of a narrow view pick a wrong mode of a cloud that dead reckoning
+        // spread (RGB-D static route, seed 3: 15 beams after 40 s blind turned it 23°).
+        let enough = if depth {
+            scored.len() >= MIN_NARROW_SCORED_BEAMS
+        } else {
+            !scored.is_empty()
+        };
+        if enough
             && let Some(field) = self.field.field()
             && field.occupied_cells() >= 50
         {
@@ -903,15 +938,36 @@ impl Session {
             });
             // A match odometry cannot explain is a wrong one (a narrow view turning into new
             // space), however well it scores.
-            if let Some(m) = registered
-                && supported
-                && m.score >= r.min_score
-                && step_mahalanobis2(&predicted, &m.pose, &prior_cov) <= r.max_step_chi2
-            {
-                filter.shift(&estimate, &m.pose);
-                estimate = m.pose;
+            let unconstrained = depth && registered.is_none();
+            let moved_to = match registered {
+                Some(m)
+                    if supported
+                        && m.score >= r.min_score
+                        && step_mahalanobis2(&predicted, &m.pose, &prior_cov)
+                            <= r.max_step_chi2 =>
+                {
+                    Some(m.pose)
+                }
+                // A narrow view of one wall leaves the match free along it, but it still pins
+                // the heading and the distance to the wall. Refined from the prediction with
+                // the free direction held, it corrects those and leaves the free one to
+                // odometry: the filter's correction slides along it, back toward mapped space
+                // (RGB-D static route: 2 mm a frame).
+                _ if unconstrained => self
+                    .local_map
+                    .refine_holding_weak(&query, &predicted)
+                    .filter(|p| {
+                        p.score >= r.min_score
+                            && step_mahalanobis2(&predicted, &p.pose, &prior_cov) <= r.max_step_chi2
+                    })
+                    .map(|p| p.pose),
+                _ => None,
+            };
+            if let Some(pose) = moved_to {
+                filter.shift(&estimate, &pose);
+                estimate = pose;
                 if let (Some(b), Some(field)) = (best_score, self.field.field()) {
-                    let at_match = mean_log_score(field, &beams, &m.pose).exp();
+                    let at_match = mean_log_score(field, &beams, &pose).exp();
                     best_score = Some(b.max(at_match));
                 }
             }
@@ -920,7 +976,7 @@ impl Session {
             // scan wins: a rectangular room looks the same turned half round), and a match is
             // taken only where it explains the scan clearly.
             let gamma = self.config.kidnap.gamma;
-            let wide_view = m.scan.angle_max_rad() - m.scan.angle_min_rad >= MIN_RECOVER_FOV_RAD;
+            let wide_view = !is_narrow(&m.scan);
             let wide =
                 (r.recover_window_xy_m > 0.0 && wide_view && best_score.is_some_and(|s| s < gamma))
                     .then(|| {
@@ -1015,12 +1071,24 @@ impl Session {
             if signature.is_none() {
                 signature = self.signature(&frame);
             }
-            if let Some(r) = self.relocalise(
+            let found = self.relocalise(
                 m,
                 signature.as_ref(),
                 self.kidnapped.then_some(&|_| true),
                 self.wants_reference(),
-            ) {
+            );
+            // A narrow view fits wrong places now and then; the right one keeps fitting as the
+            // robot moves.
+            let agreeing = if is_narrow(&m.scan) {
+                self.narrow_finds
+                    .observe(&self.pose, found.as_ref().map(|r| &r.pose))
+            } else {
+                usize::MAX
+            };
+            if let Some(r) = found
+                && agreeing >= self.config.kidnap.elsewhere_frames
+            {
+                self.narrow_finds = PlaceTrack::default();
                 events.push(self.apply_relocalisation(r, stamp));
                 relocalised = true;
             }

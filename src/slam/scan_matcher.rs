@@ -16,7 +16,7 @@ use crate::sensors::Scan;
 use correlative::{LookupTables, Window};
 use nalgebra::{Matrix3, Vector3};
 use neighbours::NeighbourGrid;
-use refine::{RefineParams, agreeing, refine};
+use refine::{RefineParams, agreeing, refine, rms_range};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -341,6 +341,32 @@ impl ScanReference {
         query: &[[f64; 2]],
         guess: &Pose2,
     ) -> Result<MatchResult, MatchError> {
+        let result = self.refine_inner(query, guess, None)?;
+        let ratio = result.constraint_ratio();
+        if ratio < self.cfg.min_constraint_ratio {
+            return Err(MatchError::Unconstrained { ratio });
+        }
+        Ok(result)
+    }
+
+    /// Refines `guess` by Gauss-Newton like `refine_points`, but holds at the guess the
+    /// directions the points barely pin (below `min_constraint_ratio` of the strongest) and
+    /// keeps the alignment: a narrow view of one wall still fixes the heading and the distance
+    /// to the wall, and its ends must not drag the pose along it.
+    pub fn refine_points_holding_weak(
+        &self,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+    ) -> Result<MatchResult, MatchError> {
+        self.refine_inner(query, guess, Some(self.cfg.min_constraint_ratio))
+    }
+
+    fn refine_inner(
+        &self,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+        hold_weak: Option<f64>,
+    ) -> Result<MatchResult, MatchError> {
         if !guess.is_finite() {
             return Err(MatchError::InvalidGuess);
         }
@@ -353,30 +379,23 @@ impl ScanReference {
             huber_m: self.cfg.huber_m,
             min_sigma_m: self.cfg.min_sigma_m,
         };
-        let refined =
-            refine(&self.neighbours, &thin, *guess, &params).ok_or(MatchError::Degenerate)?;
+        let refined = refine(&self.neighbours, &thin, *guess, &params, hold_weak)
+            .ok_or(MatchError::Degenerate)?;
         let agree = agreeing(
             &self.neighbours,
             query,
             &refined.pose,
             self.cfg.agree_tolerance_m,
         );
-        let lever_m = (query.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>()
-            / query.len() as f64)
-            .sqrt();
-        let result = MatchResult {
+        let lever_m = rms_range(query);
+        Ok(MatchResult {
             pose: refined.pose,
             score: agree as f64 / query.len() as f64,
             points: query.len(),
             response: 0.0,
             information: refined.information,
             lever_m,
-        };
-        let ratio = result.constraint_ratio();
-        if ratio < self.cfg.min_constraint_ratio {
-            return Err(MatchError::Unconstrained { ratio });
-        }
-        Ok(result)
+        })
     }
 
     /// The fit score of `query` at `pose`, without moving it.

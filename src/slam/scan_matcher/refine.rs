@@ -84,20 +84,30 @@ fn linearise(
 }
 
 /// Refines `guess` (query frame → reference frame) by Gauss-Newton on point-to-line residuals.
+/// With `hold_weak`, each step leaves out the directions whose information (of x, y and
+/// lever·θ) is below that share of the strongest: they stay at the guess instead of sliding
+/// on what little pins them (the ends of the mapped walls, along a wall seen alone).
 pub(crate) fn refine(
     grid: &NeighbourGrid,
     query: &[[f64; 2]],
     guess: Pose2,
     params: &RefineParams,
+    hold_weak: Option<f64>,
 ) -> Option<Refined> {
     let mut pose = guess;
+    let lever_m = rms_range(query).max(0.1);
     for _ in 0..params.iterations {
         let (h, g, _, _, pairs) = linearise(grid, query, &pose, params.huber_m);
         if pairs < 3 {
             return None;
         }
-        let damped = h + Matrix3::identity() * (1e-9 * h.trace().max(1e-12));
-        let delta = damped.cholesky()?.solve(&(-g));
+        let delta = match hold_weak {
+            Some(ratio) => strong_step(&h, &g, lever_m, ratio)?,
+            None => {
+                let damped = h + Matrix3::identity() * (1e-9 * h.trace().max(1e-12));
+                damped.cholesky()?.solve(&(-g))
+            }
+        };
         pose = Pose2::new(pose.x + delta.x, pose.y + delta.y, pose.theta + delta.z);
         if delta.x.abs() < 1e-6 && delta.y.abs() < 1e-6 && delta.z.abs() < 1e-7 {
             break;
@@ -112,6 +122,45 @@ pub(crate) fn refine(
         pose,
         information: h / sigma2,
     })
+}
+
+/// The root mean square distance of the points from the origin: the lever that turns a
+/// rotation into a displacement.
+pub(crate) fn rms_range(points: &[[f64; 2]]) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
+    (points
+        .iter()
+        .map(|p| p[0] * p[0] + p[1] * p[1])
+        .sum::<f64>()
+        / points.len() as f64)
+        .sqrt()
+}
+
+/// The Gauss-Newton step −H⁺g restricted to the directions of (x, y, lever·θ) whose
+/// information is at least `ratio` of the strongest; none if nothing is pinned.
+fn strong_step(
+    h: &Matrix3<f64>,
+    g: &Vector3<f64>,
+    lever_m: f64,
+    ratio: f64,
+) -> Option<Vector3<f64>> {
+    let d = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / lever_m));
+    let eigen = (d * h * d).symmetric_eigen();
+    let strongest = eigen.eigenvalues.max();
+    if strongest.is_nan() || strongest <= 0.0 {
+        return None;
+    }
+    let g_scaled = d * g;
+    let mut step = Vector3::zeros();
+    for (i, &lambda) in eigen.eigenvalues.iter().enumerate() {
+        if lambda >= ratio * strongest {
+            let v = eigen.eigenvectors.column(i);
+            step -= v * (v.dot(&g_scaled) / lambda);
+        }
+    }
+    Some(d * step)
 }
 
 /// How many query points lie within `tolerance_m` of the reference (point-to-line where the

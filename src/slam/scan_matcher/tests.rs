@@ -124,6 +124,44 @@ fn a_corridor_is_uncertain_along_its_axis() {
 }
 
 #[test]
+fn a_lone_wall_corrects_heading_and_distance_and_holds_the_guess_along_it() {
+    // A depth camera's 60° view of one long wall: across it and the heading are pinned, along
+    // it nothing is, so that coordinate must stay where the guess put it.
+    let walls = vec![([-20.0, 1.5], [20.0, 1.5])];
+    let view = |p: &Pose2, seed| scan_room(&walls, p, 121, PI / 3.0, 4.0, 0.005, seed);
+    let p0 = Pose2::new(0.0, 0.0, 1.2);
+    let truth = Pose2::new(0.1, 0.0, 1.2);
+    let cfg = ScanMatcherConfig::default();
+    let reference = ScanReference::from_scan(&view(&p0, 1), &Pose2::identity(), &cfg).unwrap();
+    // Scan points are in the query's frame; the reference's frame is p0's.
+    let q = scan_points(&view(&truth, 2), &Pose2::identity());
+    let truth_rel = p0.between(&truth);
+    let guess = truth_rel.compose(&Pose2::new(0.15, 0.05, 1f64.to_radians()));
+    assert!(matches!(
+        reference.refine_points(&q, &guess),
+        Err(MatchError::Unconstrained { .. })
+    ));
+    let r = reference.refine_points_holding_weak(&q, &guess).unwrap();
+    // The wall's direction in p0's frame, and the distance from it.
+    let along = (-p0.theta).sin_cos();
+    let (u, v) = (along.1, along.0);
+    let project = |p: &Pose2| (p.x * u + p.y * v, -p.x * v + p.y * u);
+    let (got_along, got_across) = project(&r.pose);
+    let (guess_along, _) = project(&guess);
+    let (_, truth_across) = project(&truth_rel);
+    assert!(
+        (got_along - guess_along).abs() < 0.01,
+        "slid {got_along} from {guess_along}"
+    );
+    assert!(
+        (got_across - truth_across).abs() < 0.01,
+        "{got_across} vs {truth_across}"
+    );
+    let dtheta = wrap_angle(r.pose.theta - truth_rel.theta).abs();
+    assert!(dtheta < 0.2f64.to_radians(), "{} deg", dtheta.to_degrees());
+}
+
+#[test]
 fn a_room_pins_every_direction() {
     // A 6 × 4 m room seen from inside: both axes and the heading are held.
     let walls = vec![
