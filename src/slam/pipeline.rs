@@ -1051,6 +1051,7 @@ impl Session {
             self.kidnapped = true;
             self.link_from = None;
             self.fruitless_doubt = None;
+            self.narrow_finds = PlaceTrack::default();
             self.unconfirmed_m = (cause == KidnapCause::BadFit
                 && self.config.kidnap.resume_after_m > 0.0)
                 .then_some(0.0);
