@@ -14,13 +14,13 @@ use super::mcl::{
     BeamSet, Particle, ParticleFilter, gate_half_widths, mean_log_score, step_mahalanobis2,
 };
 use super::occupancy_map::OccupancyMap;
-use super::place_recognition::{Candidate, PlaceIndex, rank_signatures, verify};
+use super::place_recognition::{Candidate, PlaceIndex, looks_alike, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::{Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
-use crate::vision::{Signature, SignatureConfig, sim_abs};
+use crate::vision::{Signature, SignatureConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -537,13 +537,8 @@ impl Session {
         // A narrow view (a depth camera's few metres of one corner) fits many places of a
         // building; its geometric candidates count only where the image agrees too.
         let narrow = is_narrow(&meas.scan);
-        let looks_alike = |k: &Keyframe| {
-            signature.is_some_and(|q| {
-                k.signature
-                    .as_ref()
-                    .is_some_and(|s| sim_abs(s, q) >= kcfg.signature_min_sim)
-            })
-        };
+        let image_agrees =
+            |k: &Keyframe| signature.is_some_and(|q| looks_alike(k, q, kcfg.signature_min_sim));
         let min_score = (kcfg.verify_min_score + 0.1).min(0.95);
         let mut verified: Vec<Relocalisation> = Vec::new();
         let mut consider = |reference: Option<usize>,
@@ -553,7 +548,7 @@ impl Session {
             let mut tries: Vec<(Candidate, SearchWindow)> = index
                 .rank(keyframes, &desc, allowed, 3)
                 .into_iter()
-                .filter(|c| !narrow || keyframes.get(c.keyframe).is_some_and(looks_alike))
+                .filter(|c| !narrow || keyframes.get(c.keyframe).is_some_and(image_agrees))
                 .map(|c| (c, SearchWindow::new(1.5, 30f64.to_radians())))
                 .collect();
             if let Some(sig) = signature {
@@ -1080,14 +1075,13 @@ impl Session {
             );
             // A narrow view fits wrong places now and then; the right one keeps fitting as the
             // robot moves.
-            let agreeing = if is_narrow(&m.scan) {
-                self.narrow_finds
+            let confirmed = !is_narrow(&m.scan)
+                || self
+                    .narrow_finds
                     .observe(&self.pose, found.as_ref().map(|r| &r.pose))
-            } else {
-                usize::MAX
-            };
+                    >= self.config.kidnap.elsewhere_frames;
             if let Some(r) = found
-                && agreeing >= self.config.kidnap.elsewhere_frames
+                && confirmed
             {
                 self.narrow_finds = PlaceTrack::default();
                 events.push(self.apply_relocalisation(r, stamp));

@@ -116,6 +116,14 @@ impl PlaceIndex {
     }
 }
 
+/// Whether the keyframe's image passes §11's absolute-similarity gate against `query`.
+pub fn looks_alike(keyframe: &Keyframe, query: &Signature, min_sim_abs: f64) -> bool {
+    keyframe
+        .signature
+        .as_ref()
+        .is_some_and(|s| sim_abs(s, query) >= min_sim_abs)
+}
+
 /// The `k` keyframes whose signatures are nearest `query` by Dis among those `allowed` that
 /// reach `min_sim_abs`; the candidate's own pose is the guess (signatures carry no yaw).
 pub fn rank_signatures(
@@ -134,7 +142,7 @@ pub fn rank_signatures(
         .filter(|(i, _)| allowed(*i))
         .filter_map(|(i, kf)| {
             let s = kf.signature.as_ref()?;
-            (sim_abs(s, query) >= min_sim_abs).then(|| Candidate {
+            looks_alike(kf, query, min_sim_abs).then(|| Candidate {
                 keyframe: i,
                 guess: kf.pose,
                 distance: dis(s, query),

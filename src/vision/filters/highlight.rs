@@ -331,6 +331,21 @@ const CLOSE_RADIUS_PX: usize = 2;
 /// Downsampling factor of the local background.
 const COARSE: usize = 4;
 
+/// The min filter erodes a highlight by r_p; dilating the mask back by r_p restores its
+/// extent, so its still-specular rim is corrected and not taken as a diffuse source.
+fn dilate_back(
+    mut mask: Vec<u8>,
+    w: usize,
+    h: usize,
+    cfg: &HighlightConfig,
+    bands: Bands,
+) -> Vec<u8> {
+    for _ in 0..cfg.patch_radius_px {
+        mask = dilate3(&mask, w, h, bands);
+    }
+    mask
+}
+
 /// §4 step 2: valley-emphasis threshold of the dark channel's histogram, with the floor and
 /// the maximum area; the mask is dilated back by r_p.
 fn global_mask(
@@ -372,12 +387,8 @@ fn global_mask(
     let (Some(t), HighlightVerdict::Highlights) = (t, verdict) else {
         return (None, report);
     };
-    let mut mask: Vec<u8> = dark.iter().map(|&d| u8::from(d > t)).collect();
-    // The min filter erodes a highlight by r_p; dilating back by r_p restores its extent, so
-    // its still-specular rim is corrected and not taken as a diffuse source.
-    for _ in 0..cfg.patch_radius_px {
-        mask = dilate3(&mask, w, h, bands);
-    }
+    let mask: Vec<u8> = dark.iter().map(|&d| u8::from(d > t)).collect();
+    let mask = dilate_back(mask, w, h, cfg, bands);
     let labels = label_8(&mask, w, h, bands);
     report.components = labels.count;
     (Some((mask, labels)), report)
@@ -404,9 +415,7 @@ fn local_mask(
         .map(|(&d, &b)| u8::from(u16::from(d) >= u16::from(b) + delta))
         .collect();
     drop(bg);
-    for _ in 0..cfg.patch_radius_px {
-        mask = dilate3(&mask, w, h, bands);
-    }
+    mask = dilate_back(mask, w, h, cfg, bands);
     let mut labels = label_8(&mask, w, h, bands);
     let all = vec![true; labels.count + 1];
     let ring = ring_labels(&mask, &labels, &all, w, h, RING_GAP_PX, RING_WIDTH_PX);
