@@ -2,7 +2,8 @@
 //! as evo's `umeyama_alignment` and TUM's `evaluate_ate.py` compute it.
 
 use super::{EvalError, TimedPose};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use crate::geometry::{Similarity, fit_similarity};
+use nalgebra::{UnitQuaternion, Vector3};
 use std::str::FromStr;
 
 /// Which transform maps the estimate onto the ground truth before errors are taken.
@@ -33,34 +34,12 @@ impl FromStr for Alignment {
     }
 }
 
-/// `x ↦ scale·R·x + t`, the transform found by the alignment.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Similarity {
-    pub rotation: Rotation3<f64>,
-    pub translation: Vector3<f64>,
-    pub scale: f64,
-    /// Fewer than two non-zero singular values (fewer than 3 points, or collinear points): the
-    /// rotation is not unique. evo refuses such input; we return the SVD's answer and flag it.
-    pub degenerate: bool,
-}
-
 impl Similarity {
-    /// The identity transform.
-    pub fn identity() -> Self {
-        Self {
-            rotation: Rotation3::identity(),
-            translation: Vector3::zeros(),
-            scale: 1.0,
-            degenerate: false,
-        }
-    }
-
     /// Moves a pose: its position is scaled then rigidly moved, its orientation rotated
     /// (evo's `scale` followed by `transform`).
     pub fn apply(&self, pose: &TimedPose) -> TimedPose {
         let mut out = *pose;
-        let p = pose.pose.translation.vector;
-        out.pose.translation.vector = self.rotation * (p * self.scale) + self.translation;
+        out.pose.translation.vector = self.transform_point(&pose.pose.translation.vector);
         out.pose.rotation =
             UnitQuaternion::from_rotation_matrix(&self.rotation) * pose.pose.rotation;
         out
@@ -85,43 +64,11 @@ pub fn umeyama(
             which: "associated",
         });
     }
-    let n = est.len() as f64;
-    let mean_x = est.iter().sum::<Vector3<f64>>() / n;
-    let mean_y = gt.iter().sum::<Vector3<f64>>() / n;
-    let sigma_x = est.iter().map(|x| (x - mean_x).norm_squared()).sum::<f64>() / n;
-    let mut cov = Matrix3::zeros();
-    for (x, y) in est.iter().zip(gt) {
-        cov += (y - mean_y) * (x - mean_x).transpose();
-    }
-    cov /= n;
-    let svd = cov.svd(true, true);
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(EvalError::invalid("alignment", "SVD did not converge"));
-    };
-    let d = svd.singular_values;
-    let nonzero = d.iter().filter(|&&s| s > f64::EPSILON).count();
-    let mut s = Matrix3::identity();
-    if u.determinant() * v_t.determinant() < 0.0 {
-        s[(2, 2)] = -1.0;
-    }
-    let r = u * s * v_t;
-    let scale = if with_scale {
-        (Matrix3::from_diagonal(&d) * s).trace() / sigma_x
-    } else {
-        1.0
-    };
-    if !(scale.is_finite() && scale > 0.0) {
-        return Err(EvalError::invalid(
+    fit_similarity(est, gt, with_scale).ok_or_else(|| {
+        EvalError::invalid(
             "alignment",
-            "the scale is not positive (all estimate positions coincide)",
-        ));
-    }
-    let rotation = Rotation3::from_matrix_unchecked(r);
-    Ok(Similarity {
-        rotation,
-        translation: mean_y - rotation * mean_x * scale,
-        scale,
-        degenerate: nonzero < 2,
+            "no unique fit (the SVD did not converge, or all estimate positions coincide)",
+        )
     })
 }
 
@@ -140,6 +87,7 @@ pub fn fit(kind: Alignment, gt: &[TimedPose], est: &[TimedPose]) -> Result<Simil
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix3, Rotation3};
 
     fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
         Vector3::new(x, y, z)

@@ -16,7 +16,8 @@ mod scenario;
 mod stats;
 mod trajectory;
 
-pub use align::{Alignment, Similarity, fit, umeyama};
+pub use crate::geometry::Similarity;
+pub use align::{Alignment, fit, umeyama};
 pub use associate::{
     AssociationMethod, AssociationOptions, Matched, associate, associate_evo, associate_tum,
 };

@@ -3,10 +3,12 @@
 mod angle;
 mod camera;
 mod pose2;
+mod similarity;
 
 pub use angle::{deg_to_rad, rad_to_deg, wrap_angle};
 pub use camera::{CameraExtrinsics, CameraIntrinsics};
 pub use pose2::Pose2;
+pub use similarity::{Similarity, fit_similarity};
 
 /// A rigid 3-D transform (rotation + translation), as nalgebra represents it.
 pub type Pose3 = nalgebra::Isometry3<f64>;
