@@ -44,10 +44,17 @@ pub struct RunArgs {
     /// Which sensors to use: all, lidar (drop the images) or rgbd (drop the lidar scans).
     #[arg(long, default_value = "all", value_parser = ["all", "lidar", "rgbd"])]
     sensors: String,
+    /// Drop the wheel odometry too, as for a handheld camera: the motion then comes from RGB-D
+    /// odometry (§7) where there are images, else from the scan matcher alone.
+    #[arg(long)]
+    no_wheel_odometry: bool,
 }
 
 /// Drops the streams the run was told not to use.
-fn restrict(mut frame: Frame, sensors: &str) -> Frame {
+fn restrict(mut frame: Frame, sensors: &str, no_wheel_odometry: bool) -> Frame {
+    if no_wheel_odometry {
+        frame.odometry = None;
+    }
     match sensors {
         "lidar" => {
             frame.rgb = None;
@@ -186,7 +193,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let mut records = Vec::new();
     for frame in data.frames()? {
-        let frame = restrict(frame?, &args.sensors);
+        let frame = restrict(frame?, &args.sensors, args.no_wheel_odometry);
         first_stamp.get_or_insert(frame.stamp);
         last_stamp = frame.stamp;
         let result = session.process(frame)?;

@@ -1,6 +1,7 @@
 //! The session configuration: sensors, seed, mode, and one switch (plus parameters) per stage.
 
 use crate::sensors::SensorConfig;
+use crate::vision::RgbdOdometryConfig;
 use serde::{Deserialize, Serialize};
 
 /// What a session does with its map.
@@ -290,6 +291,27 @@ impl Default for StageSwitches {
     }
 }
 
+/// Where the motion prediction of each frame comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OdometrySource {
+    /// Wheel odometry when the frame carries it, else RGB-D odometry (a handheld camera).
+    #[default]
+    Auto,
+    /// Wheel odometry only.
+    Wheel,
+    /// RGB-D odometry, and wheel odometry on frames where the camera is lost.
+    Visual,
+}
+
+/// §7 motion sources.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default)]
+pub struct OdometryConfig {
+    pub source: OdometrySource,
+    pub rgbd: RgbdOdometryConfig,
+}
+
 /// How a session is set up: its sensors, the seed of everything random, and every stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -304,6 +326,7 @@ pub struct SessionConfig {
     pub keyframes: KeyframeConfig,
     pub refine: RefineConfig,
     pub changes: ChangeConfig,
+    pub odometry: OdometryConfig,
 }
 
 impl Default for SessionConfig {
@@ -319,6 +342,7 @@ impl Default for SessionConfig {
             keyframes: KeyframeConfig::default(),
             refine: RefineConfig::default(),
             changes: ChangeConfig::default(),
+            odometry: OdometryConfig::default(),
         }
     }
 }
@@ -503,6 +527,30 @@ impl SessionConfig {
         }
         if !(kf.distinctiveness.is_finite() && kf.distinctiveness >= 1.0) {
             return Err(bad("keyframes.distinctiveness", "must be at least 1"));
+        }
+        let o = &self.odometry.rgbd;
+        positive("odometry.rgbd.max_depth_m", o.max_depth_m)?;
+        if !(o.min_depth_m.is_finite() && (0.0..o.max_depth_m).contains(&o.min_depth_m)) {
+            return Err(bad(
+                "odometry.rgbd.min_depth_m",
+                "must lie in [0, max_depth_m)",
+            ));
+        }
+        probability("odometry.rgbd.confidence", o.confidence)?;
+        probability("odometry.rgbd.features.ratio", o.features.ratio)?;
+        positive(
+            "odometry.rgbd.features.scale_factor",
+            o.features.scale_factor - 1.0,
+        )
+        .map_err(|_| bad("odometry.rgbd.features.scale_factor", "must be above 1"))?;
+        positive("odometry.rgbd.inlier_min_m", o.inlier_min_m)?;
+        positive("odometry.rgbd.max_speed_m_s", o.max_speed_m_s)?;
+        positive("odometry.rgbd.max_turn_rate_rad_s", o.max_turn_rate_rad_s)?;
+        if o.features.max_features < 3 || o.features.levels == 0 || o.max_iterations == 0 {
+            return Err(bad(
+                "odometry.rgbd",
+                "needs max_features ≥ 3, levels ≥ 1 and max_iterations ≥ 1",
+            ));
         }
         Ok(())
     }

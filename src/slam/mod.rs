@@ -21,7 +21,9 @@ pub mod scan_matcher;
 pub(crate) mod synthetic_room;
 
 pub use changes::{ChangeKind, ChangeRegion};
-pub use config::{ConfigError, SessionConfig, SessionMode, StageSwitches};
+pub use config::{
+    ConfigError, OdometryConfig, OdometrySource, SessionConfig, SessionMode, StageSwitches,
+};
 pub use keyframes::Keyframe;
 pub use kidnap::KidnapCause;
 pub use mcl::Particle;

@@ -2,7 +2,7 @@
 //! server, `dikslam run` and the tests alike.
 
 use super::changes::{ChangeKind, ChangeRegion, ChangeTracker};
-use super::config::{ConfigError, SessionConfig, SessionMode};
+use super::config::{ConfigError, OdometrySource, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
 use super::keyframes::{AnchoredTrajectory, Keyframe};
 use super::kidnap::{KidnapCause, KidnapDetector, PlaceTrack};
@@ -20,7 +20,7 @@ use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
 use crate::geometry::{Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
-use crate::vision::{Signature, SignatureConfig};
+use crate::vision::{GreyImage, RgbdOdometry, Signature, SignatureConfig, TrackStatus};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -229,6 +229,10 @@ pub struct Session {
     last_stamp: Option<f64>,
     last_odometry: Option<Pose2>,
     seen_odometry: bool,
+    /// RGB-D odometry's state, while frames come that it runs on.
+    visual: Option<RgbdOdometry>,
+    /// The base pose RGB-D odometry gave on the last frame, in its own frame.
+    last_visual: Option<Pose2>,
     kidnap: KidnapDetector,
     kidnapped: bool,
     client_kidnap_flag: bool,
@@ -322,6 +326,8 @@ impl Session {
             last_stamp: None,
             last_odometry: None,
             seen_odometry: false,
+            visual: None,
+            last_visual: None,
             kidnap: KidnapDetector::default(),
             kidnapped: false,
             client_kidnap_flag: false,
@@ -494,6 +500,62 @@ impl Session {
             mount: vs.sensor_pose,
             clear_ranges_m: Some(vs.clear_range_m),
         })
+    }
+
+    /// The base pose by RGB-D odometry (§7), in its own frame, and whether the camera tracked
+    /// this frame; `None` without registered RGB and depth of the camera's size.
+    fn visual_base_pose(&mut self, frame: &Frame) -> Option<(Pose2, bool)> {
+        let (rgb, depth) = (frame.rgb.as_ref()?, frame.depth.as_ref()?);
+        let cam = self.config.sensors.camera;
+        let fits = |w: u32, h: u32| w == cam.width && h == cam.height;
+        if !(fits(rgb.width(), rgb.height()) && fits(depth.width, depth.height)) {
+            return None;
+        }
+        let base_from_camera = self.config.sensors.camera_mount.base_from_camera();
+        let rgbd = self.config.odometry.rgbd;
+        let vo = self
+            .visual
+            .get_or_insert_with(|| RgbdOdometry::new(rgbd, cam, base_from_camera));
+        let track = vo.track(&GreyImage::from_rgb(rgb), depth, frame.stamp);
+        let base = track.camera * base_from_camera.inverse();
+        let r = base.rotation.to_rotation_matrix();
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        let pose = Pose2::new(base.translation.x, base.translation.y, yaw);
+        Some((pose, track.status == TrackStatus::Ok))
+    }
+
+    /// The motion since the last frame from the configured source (§7, §9.2).
+    fn motion_increment(&mut self, frame: &Frame) -> Option<Pose2> {
+        let wheel = match (frame.odometry, self.last_odometry) {
+            (Some(o), Some(prev)) => Some(prev.between(&o.pose)),
+            (Some(_), None) => Some(Pose2::identity()),
+            (None, _) => None,
+        };
+        let wants_visual = match self.config.odometry.source {
+            OdometrySource::Wheel => false,
+            OdometrySource::Visual => true,
+            OdometrySource::Auto => frame.odometry.is_none(),
+        };
+        let visual = if wants_visual {
+            self.visual_base_pose(frame)
+        } else {
+            None
+        };
+        let visual_delta = match (visual, self.last_visual) {
+            (Some((pose, true)), Some(prev)) => Some(prev.between(&pose)),
+            (Some((_, true)), None) => Some(Pose2::identity()),
+            _ => None,
+        };
+        self.last_visual = visual.map(|v| v.0);
+        if visual.is_none() {
+            // A gap in the RGB-D stream: the next tracked frame starts afresh.
+            self.visual = None;
+        }
+        match self.config.odometry.source {
+            OdometrySource::Wheel => wheel,
+            OdometrySource::Auto => wheel.or(visual_delta),
+            OdometrySource::Visual => visual_delta.or(wheel),
+        }
     }
 
     /// The Fourier signature of the frame's image, after the illumination filters if they are on.
@@ -802,11 +864,8 @@ impl Session {
         let mut events = Vec::new();
         let stamp = frame.stamp;
 
-        let delta = match (frame.odometry, self.last_odometry) {
-            (Some(o), Some(prev)) => Some(prev.between(&o.pose)),
-            (Some(_), None) => Some(Pose2::identity()),
-            (None, _) => None,
-        };
+        let delta = self.motion_increment(&frame);
+        timer.lap("odometry");
         if let Some(o) = frame.odometry {
             self.last_odometry = Some(o.pose);
             self.seen_odometry = true;

@@ -117,7 +117,7 @@ impl GreyImage {
                 let top = f32::from(self.at(x0, y0)) * (1.0 - wx) + f32::from(self.at(x1, y0)) * wx;
                 let bottom =
                     f32::from(self.at(x0, y1)) * (1.0 - wx) + f32::from(self.at(x1, y1)) * wx;
-                data.push((top * (1.0 - wy) + bottom * wy).round() as u8);
+                data.push((top * (1.0 - wy) + bottom * wy + 0.5) as u8);
             }
         }
         Self {
@@ -182,33 +182,40 @@ const BORDER: usize = PATCH_RADIUS as usize + 1;
 /// Radius of the disc the BRIEF test points are drawn from.
 const BRIEF_RADIUS: f64 = 13.0;
 
+/// Whether a 16-bit circle mask holds 9 contiguous set bits (wrapping round).
+fn has_arc9(mask: u32) -> bool {
+    let m = mask | (mask << 16);
+    (1..9).fold(m, |run, k| run & (m >> k)) != 0
+}
+
 /// FAST-9 score at (x, y): the sum of how far the circle exceeds the threshold on its brighter or
 /// darker side, when at least 9 contiguous circle pixels are brighter (or darker) than the
 /// centre by more than `t`; 0 otherwise.
 fn fast_score(img: &GreyImage, x: usize, y: usize, t: u8) -> u32 {
     let c = i32::from(img.at(x, y));
     let t = i32::from(t);
-    let ring: [i32; 16] = CIRCLE
-        .map(|(dx, dy)| i32::from(img.at((x as i32 + dx) as usize, (y as i32 + dy) as usize)));
+    let px = |k: usize| {
+        let (dx, dy) = CIRCLE[k];
+        i32::from(img.at((x as i32 + dx) as usize, (y as i32 + dy) as usize))
+    };
     // Quick rejection on the four compass points: 9 contiguous need at least 2 of them.
-    let compass = [ring[0], ring[4], ring[8], ring[12]];
+    let compass = [px(0), px(4), px(8), px(12)];
     let bright = compass.iter().filter(|&&v| v > c + t).count();
     let dark = compass.iter().filter(|&&v| v < c - t).count();
     if bright < 2 && dark < 2 {
         return 0;
     }
-    let arc = |pass: &dyn Fn(i32) -> bool| {
-        let mut run = 0;
-        (0..32).any(|i| {
-            run = if pass(ring[i % 16]) { run + 1 } else { 0 };
-            run >= 9
-        })
-    };
+    let ring: [i32; 16] = std::array::from_fn(px);
+    let (mut above, mut below) = (0u32, 0u32);
+    for (k, &v) in ring.iter().enumerate() {
+        above |= u32::from(v > c + t) << k;
+        below |= u32::from(v < c - t) << k;
+    }
     let mut score = 0;
-    if arc(&|v| v > c + t) {
+    if has_arc9(above) {
         score = ring.iter().map(|&v| (v - c - t).max(0) as u32).sum();
     }
-    if arc(&|v| v < c - t) {
+    if has_arc9(below) {
         score = score.max(ring.iter().map(|&v| (c - t - v).max(0) as u32).sum());
     }
     score
@@ -263,16 +270,41 @@ fn brief_pattern() -> &'static [[(f32, f32); 2]; 256] {
     })
 }
 
+/// Orientation bins of the rotated BRIEF pattern (12° each, as ORB does).
+const ANGLE_BINS: usize = 30;
+
+/// The 256 test pairs of one orientation, as whole-pixel offsets.
+type PixelPattern = [[(i8, i8); 2]; 256];
+
+/// The BRIEF pattern rotated to each orientation bin.
+fn rotated_patterns() -> &'static [PixelPattern; ANGLE_BINS] {
+    static ROTATED: OnceLock<Box<[PixelPattern; ANGLE_BINS]>> = OnceLock::new();
+    ROTATED.get_or_init(|| {
+        Box::new(std::array::from_fn(|bin| {
+            let angle = bin as f32 * std::f32::consts::TAU / ANGLE_BINS as f32;
+            let (s, c) = angle.sin_cos();
+            brief_pattern().map(|pair| {
+                pair.map(|(px, py)| {
+                    (
+                        (c * px - s * py).round() as i8,
+                        (s * px + c * py).round() as i8,
+                    )
+                })
+            })
+        }))
+    })
+}
+
 /// Rotated BRIEF of the smoothed patch at (x, y) with orientation `angle`.
 fn describe(smooth: &GreyImage, x: usize, y: usize, angle: f32) -> Descriptor {
-    let (s, c) = angle.sin_cos();
-    let sample = |(px, py): (f32, f32)| {
-        let u = x as i32 + (c * px - s * py).round() as i32;
-        let v = y as i32 + (s * px + c * py).round() as i32;
-        smooth.at(u as usize, v as usize)
-    };
+    let turns = angle.rem_euclid(std::f32::consts::TAU) / std::f32::consts::TAU;
+    let bin = ((turns * ANGLE_BINS as f32).round() as usize) % ANGLE_BINS;
+    let w = smooth.width as isize;
+    let centre = (y * smooth.width + x) as isize;
+    let sample =
+        |(dx, dy): (i8, i8)| smooth.data[(centre + isize::from(dy) * w + isize::from(dx)) as usize];
     let mut d = [0u64; 4];
-    for (i, [a, b]) in brief_pattern().iter().enumerate() {
+    for (i, [a, b]) in rotated_patterns()[bin].iter().enumerate() {
         if sample(*a) < sample(*b) {
             d[i / 64] |= 1 << (i % 64);
         }
@@ -288,8 +320,9 @@ struct Candidate {
     response: f32,
 }
 
-/// FAST corners of one level after 3×3 non-maximum suppression on the FAST score.
-fn corners(img: &GreyImage, level: usize, t: u8) -> Vec<Candidate> {
+/// FAST corners of one level after 3×3 non-maximum suppression on the FAST score, at most
+/// about `keep` of them (the highest FAST scores), each with its Harris response.
+fn corners(img: &GreyImage, level: usize, t: u8, keep: usize) -> Vec<Candidate> {
     let (w, h) = (img.width, img.height);
     if w <= 2 * BORDER || h <= 2 * BORDER {
         return Vec::new();
@@ -300,11 +333,21 @@ fn corners(img: &GreyImage, level: usize, t: u8) -> Vec<Candidate> {
             score[y * w + x] = fast_score(img, x, y, t);
         }
     }
+    // The Harris response is the costly part: only the strongest corners need it.
+    let floor = {
+        let mut nonzero: Vec<u32> = score.iter().copied().filter(|&s| s > 0).collect();
+        if nonzero.len() > keep {
+            let k = nonzero.len() - keep;
+            *nonzero.select_nth_unstable(k).1
+        } else {
+            1
+        }
+    };
     let mut out = Vec::new();
     for y in BORDER..h - BORDER {
         for x in BORDER..w - BORDER {
             let s = score[y * w + x];
-            if s == 0 {
+            if s < floor {
                 continue;
             }
             // Ties go to the first pixel in raster order, so a plateau keeps one corner.
@@ -345,7 +388,7 @@ pub fn detect(grey: &GreyImage, cfg: &FeatureConfig) -> Vec<Feature> {
     let mut candidates: Vec<Candidate> = pyramid
         .iter()
         .enumerate()
-        .flat_map(|(l, img)| corners(img, l, cfg.fast_threshold))
+        .flat_map(|(l, img)| corners(img, l, cfg.fast_threshold, 4 * cfg.max_features))
         .collect();
     // Strongest first; position breaks ties so the order never depends on the sort.
     candidates.sort_by(|a, b| {
