@@ -1,25 +1,50 @@
 //! Vision timings at 640×480: shadow + highlight on one core, the two-band speed-up on two
-//! threads, and the Fourier signature. Frames are the real TUM fr2_desk images.
+//! threads, the Fourier signature, and RGB-D odometry (features, matching, one tracked frame).
+//! Frames are the real TUM fr2_desk images.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dikslam::sensors::{RgbImage, decode_rgb};
+use dikslam::geometry::{CameraIntrinsics, Pose3};
+use dikslam::sensors::{DepthImage, RgbImage, decode_depth_png, decode_rgb};
+use dikslam::vision::features::{detect, match_descriptors};
 use dikslam::vision::filters::{
     Bands, HighlightConfig, ShadowConfig, highlight_filter, shadow_filter,
 };
-use dikslam::vision::{Signature, SignatureConfig, SignatureKind};
+use dikslam::vision::{
+    FeatureConfig, GreyImage, RgbdOdometry, RgbdOdometryConfig, Signature, SignatureConfig,
+    SignatureKind,
+};
 use std::hint::black_box;
 
-fn frame() -> RgbImage {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/tum/fr2_desk_mini/rgb"
+/// The files of one stream of the TUM test frames, in time order.
+fn stream(name: &str) -> Vec<Vec<u8>> {
+    let dir = format!(
+        "{}/tests/data/tum/fr2_desk_mini/{name}",
+        env!("CARGO_MANIFEST_DIR")
     );
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .expect("test data")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     paths.sort();
-    decode_rgb(&std::fs::read(&paths[0]).expect("frame")).expect("png")
+    paths
+        .iter()
+        .map(|p| std::fs::read(p).expect("frame"))
+        .collect()
+}
+
+fn frame() -> RgbImage {
+    decode_rgb(&stream("rgb")[0]).expect("png")
+}
+
+/// The first two frames, as grey and depth images (the TUM depth is 5000 units per metre).
+fn rgbd_pair() -> [(GreyImage, DepthImage); 2] {
+    let (rgb, depth) = (stream("rgb"), stream("depth"));
+    std::array::from_fn(|k| {
+        (
+            GreyImage::from_rgb(&decode_rgb(&rgb[k]).expect("png")),
+            decode_depth_png(&depth[k], 5000.0).expect("png"),
+        )
+    })
 }
 
 fn both(img: &RgbImage, bands: Bands) -> RgbImage {
@@ -80,5 +105,37 @@ fn signature(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, filters, signature);
+fn rgbd_odometry(c: &mut Criterion) {
+    let [(g0, d0), (g1, d1)] = rgbd_pair();
+    let cfg = RgbdOdometryConfig::default();
+    let mut g = c.benchmark_group("rgbd_odometry_640x480");
+    g.bench_function("features (detect + describe)", |b| {
+        b.iter(|| detect(black_box(&g0), &cfg.features))
+    });
+    let descriptors = |img: &GreyImage| -> Vec<_> {
+        detect(img, &cfg.features)
+            .iter()
+            .map(|f| f.descriptor)
+            .collect()
+    };
+    let (a, z) = (descriptors(&g0), descriptors(&g1));
+    g.bench_function("match 1000 × 1000", |b| {
+        b.iter(|| match_descriptors(black_box(&a), black_box(&z), &FeatureConfig::default()))
+    });
+    g.bench_function("track one frame", |b| {
+        b.iter_batched(
+            || {
+                let mut vo =
+                    RgbdOdometry::new(cfg, CameraIntrinsics::kinect_640x480(), Pose3::identity());
+                vo.track(&g0, &d0, 0.0);
+                vo
+            },
+            |mut vo| vo.track(black_box(&g1), black_box(&d1), 0.033),
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, filters, signature, rgbd_odometry);
 criterion_main!(benches);
