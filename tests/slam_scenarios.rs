@@ -1,7 +1,8 @@
 //! The engine's headline numbers on the simulator's scenarios, seeded so they cannot flake:
 //! lidar and odometry at 1 Hz, in process, and the 320×240 camera where a test asks for it;
-//! the depth camera alone at 10 Hz over part of the route. `dikslam run` on a `dikslam sim`
-//! folder gives the full-route and full-rate numbers (README, "Status").
+//! the depth camera alone at 10 Hz over part of the route, with and without wheel odometry.
+//! `dikslam run` on a `dikslam sim` folder gives the full-route and full-rate numbers (README,
+//! "Status").
 
 use dikslam::eval::{
     KidnapCriteria, PlanarPoint, ScenarioRun, ScenarioScore, ScenarioTruthPoints, Trajectory,
@@ -19,11 +20,15 @@ enum Sensors {
     RgbdOnly {
         duration_s: f64,
     },
+    /// The RGB-D camera alone and no wheel odometry (a handheld camera), at 10 Hz.
+    Handheld {
+        duration_s: f64,
+    },
 }
 
 fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> ScenarioScore {
     let opts = match sensors {
-        Sensors::RgbdOnly { duration_s } => SimOptions {
+        Sensors::RgbdOnly { duration_s } | Sensors::Handheld { duration_s } => SimOptions {
             seed,
             duration_s: Some(duration_s),
             ..SimOptions::default()
@@ -43,8 +48,11 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
     let (mut frames, mut truth) = (Vec::new(), Vec::new());
     for f in sim.frames() {
         let mut f = f.unwrap();
-        if matches!(sensors, Sensors::RgbdOnly { .. }) {
+        if matches!(sensors, Sensors::RgbdOnly { .. } | Sensors::Handheld { .. }) {
             f.frame.scan = None;
+        }
+        if matches!(sensors, Sensors::Handheld { .. }) {
+            f.frame.odometry = None;
         }
         truth.push((f.frame.stamp, f.base_truth));
         let r = session.process(f.frame).unwrap();
@@ -140,6 +148,25 @@ fn a_depth_camera_alone_tracks_the_route_without_false_kidnaps() {
         s.ate_rmse_m, s.kidnaps
     );
     assert!(s.ate_rmse_m < 0.15, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+}
+
+/// Without wheel odometry the motion comes from RGB-D odometry (§7). With no motion source at
+/// all the same run ends 3.5 m off with a false kidnap (`dikslam run --no-wheel-odometry` with
+/// `odometry.source = "wheel"`).
+#[test]
+fn a_handheld_depth_camera_tracks_on_its_own_odometry() {
+    let s = run(
+        ScenarioKind::Static,
+        3,
+        "dik",
+        Sensors::Handheld { duration_s: 120.0 },
+    );
+    eprintln!(
+        "RGB-D only, no wheel odometry, 120 s: ATE {:.3}, {:?}",
+        s.ate_rmse_m, s.kidnaps
+    );
+    assert!(s.ate_rmse_m < 0.3, "ATE {}", s.ate_rmse_m);
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
 

@@ -521,11 +521,12 @@ impl Session {
         let r = base.rotation.to_rotation_matrix();
         let yaw = r[(1, 0)].atan2(r[(0, 0)]);
         let pose = Pose2::new(base.translation.x, base.translation.y, yaw);
-        Some((pose, track.status == TrackStatus::Ok))
+        Some((pose, track.status != TrackStatus::Lost))
     }
 
-    /// The motion since the last frame from the configured source (§7, §9.2).
-    fn motion_increment(&mut self, frame: &Frame) -> Option<Pose2> {
+    /// The motion since the last frame from the configured source (§7, §9.2), and whether the
+    /// RGB-D odometry tracked this frame, where it ran.
+    fn motion_increment(&mut self, frame: &Frame) -> (Option<Pose2>, Option<bool>) {
         let wheel = match (frame.odometry, self.last_odometry) {
             (Some(o), Some(prev)) => Some(prev.between(&o.pose)),
             (Some(_), None) => Some(Pose2::identity()),
@@ -551,11 +552,12 @@ impl Session {
             // A gap in the RGB-D stream: the next tracked frame starts afresh.
             self.visual = None;
         }
-        match self.config.odometry.source {
+        let delta = match self.config.odometry.source {
             OdometrySource::Wheel => wheel,
             OdometrySource::Auto => wheel.or(visual_delta),
             OdometrySource::Visual => visual_delta.or(wheel),
-        }
+        };
+        (delta, visual.map(|v| v.1))
     }
 
     /// The Fourier signature of the frame's image, after the illumination filters if they are on.
@@ -864,13 +866,15 @@ impl Session {
         let mut events = Vec::new();
         let stamp = frame.stamp;
 
-        let delta = self.motion_increment(&frame);
+        let (delta, visual_tracked) = self.motion_increment(&frame);
         timer.lap("odometry");
         if let Some(o) = frame.odometry {
             self.last_odometry = Some(o.pose);
             self.seen_odometry = true;
         }
-        let odometry_ok = frame.odometry.is_some() || !self.seen_odometry;
+        // Frames on which the RGB-D odometry is lost count as frames without odometry (§7.6):
+        // a covered or carried camera is a kidnap cue.
+        let odometry_ok = frame.odometry.is_some() || visual_tracked.unwrap_or(!self.seen_odometry);
         let meas = self.measurement(&frame);
         let mount = meas
             .as_ref()
