@@ -133,22 +133,20 @@ fn every_kidnap_is_detected_and_recovered_with_the_camera() {
     assert_every_kidnap_is_handled(Sensors::LidarAndCamera);
 }
 
+/// 120 s of the static route with `sensors` (a depth camera at 10 Hz) must stay within
+/// `max_ate_m` and raise no false kidnap.
+fn assert_static_depth_run(seed: u64, sensors: Sensors, max_ate_m: f64) {
+    let s = run(ScenarioKind::Static, seed, "dik", sensors);
+    eprintln!("seed {seed}: ATE {:.3}, {:?}", s.ate_rmse_m, s.kidnaps);
+    assert!(s.ate_rmse_m < max_ate_m, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+}
+
 /// The depth camera alone sees a few metres of a 63° view: rooms where nothing is in range
 /// ahead, walls seen one at a time, an atrium with nothing in range for 30 s.
 #[test]
 fn a_depth_camera_alone_tracks_the_route_without_false_kidnaps() {
-    let s = run(
-        ScenarioKind::Static,
-        2,
-        "dik",
-        Sensors::RgbdOnly { duration_s: 120.0 },
-    );
-    eprintln!(
-        "RGB-D only, 120 s: ATE {:.3}, {:?}",
-        s.ate_rmse_m, s.kidnaps
-    );
-    assert!(s.ate_rmse_m < 0.15, "ATE {}", s.ate_rmse_m);
-    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+    assert_static_depth_run(2, Sensors::RgbdOnly { duration_s: 120.0 }, 0.15);
 }
 
 /// Without wheel odometry the motion comes from RGB-D odometry (§7). With no motion source at
@@ -156,18 +154,7 @@ fn a_depth_camera_alone_tracks_the_route_without_false_kidnaps() {
 /// `odometry.source = "wheel"`).
 #[test]
 fn a_handheld_depth_camera_tracks_on_its_own_odometry() {
-    let s = run(
-        ScenarioKind::Static,
-        3,
-        "dik",
-        Sensors::Handheld { duration_s: 120.0 },
-    );
-    eprintln!(
-        "RGB-D only, no wheel odometry, 120 s: ATE {:.3}, {:?}",
-        s.ate_rmse_m, s.kidnaps
-    );
-    assert!(s.ate_rmse_m < 0.3, "ATE {}", s.ate_rmse_m);
-    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+    assert_static_depth_run(3, Sensors::Handheld { duration_s: 120.0 }, 0.3);
 }
 
 #[test]
