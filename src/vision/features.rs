@@ -131,20 +131,29 @@ impl GreyImage {
     fn smoothed(&self) -> Self {
         const K: [u32; 5] = [1, 4, 6, 4, 1];
         let (w, h) = (self.width, self.height);
-        let tap = |i: usize, d: usize, n: usize| (i + d).saturating_sub(2).min(n - 1);
+        let clamped = |i: usize, d: usize, n: usize| (i + d).saturating_sub(2).min(n - 1);
         let mut rows = vec![0u32; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                rows[y * w + x] = (0..5)
-                    .map(|d| K[d] * u32::from(self.at(tap(x, d, w), y)))
-                    .sum();
+        for (src, dst) in self.data.chunks_exact(w).zip(rows.chunks_exact_mut(w)) {
+            for (x, out) in dst.iter_mut().enumerate() {
+                *out = if x >= 2 && x + 2 < w {
+                    let p = &src[x - 2..x + 3];
+                    (0..5).map(|d| K[d] * u32::from(p[d])).sum()
+                } else {
+                    (0..5)
+                        .map(|d| K[d] * u32::from(src[clamped(x, d, w)]))
+                        .sum()
+                };
             }
         }
         let mut data = vec![0u8; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                let s: u32 = (0..5).map(|d| K[d] * rows[tap(y, d, h) * w + x]).sum();
-                data[y * w + x] = ((s + 128) / 256) as u8;
+        for (y, out) in data.chunks_exact_mut(w).enumerate() {
+            let taps: [&[u32]; 5] = std::array::from_fn(|d| {
+                let r = clamped(y, d, h);
+                &rows[r * w..(r + 1) * w]
+            });
+            for (x, o) in out.iter_mut().enumerate() {
+                let s: u32 = (0..5).map(|d| K[d] * taps[d][x]).sum();
+                *o = ((s + 128) / 256) as u8;
             }
         }
         Self {
@@ -198,8 +207,14 @@ fn fast_score(img: &GreyImage, x: usize, y: usize, t: u8) -> u32 {
         let (dx, dy) = CIRCLE[k];
         i32::from(img.at((x as i32 + dx) as usize, (y as i32 + dy) as usize))
     };
-    // Quick rejection on the four compass points: 9 contiguous need at least 2 of them.
-    let compass = [px(0), px(4), px(8), px(12)];
+    // Quick rejections: 9 contiguous pixels hold pixel 0 or pixel 8, and at least 2 of the four
+    // compass points.
+    let out = |v: i32| v > c + t || v < c - t;
+    let (top, bottom) = (px(0), px(8));
+    if !out(top) && !out(bottom) {
+        return 0;
+    }
+    let compass = [top, px(4), bottom, px(12)];
     let bright = compass.iter().filter(|&&v| v > c + t).count();
     let dark = compass.iter().filter(|&&v| v < c - t).count();
     if bright < 2 && dark < 2 {
