@@ -15,8 +15,8 @@ use super::features::{Descriptor, FeatureConfig, GreyImage, detect, match_descri
 use crate::geometry::{CameraIntrinsics, Pose3, fit_similarity};
 use crate::sensors::DepthImage;
 
-/// Parameters of §7 (its defaults), with the per-frame motion limits as speeds so that they hold
-/// at any frame rate.
+/// Parameters of §7 (its defaults, but for the FAST threshold and the inlier count noted below),
+/// with the per-frame motion limits as speeds so that they hold at any frame rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RgbdOdometryConfig {
