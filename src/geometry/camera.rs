@@ -59,6 +59,15 @@ impl CameraIntrinsics {
             && self.cy.is_finite()
     }
 
+    /// The point in the optical frame (metres) seen at pixel (u, v) at depth `z_m` (§6).
+    pub fn back_project(&self, u: f64, v: f64, z_m: f64) -> [f64; 3] {
+        [
+            (u - self.cx) * z_m / self.fx,
+            (v - self.cy) * z_m / self.fy,
+            z_m,
+        ]
+    }
+
     /// Half the horizontal field of view, in radians (ALGORITHMS §6: atan(max(cx, W−1−cx)/fx)).
     pub fn half_hfov(&self) -> f64 {
         let w1 = f64::from(self.width) - 1.0;

@@ -80,8 +80,7 @@ pub fn back_project(
     depth_scale: f32,
     intr: &CameraIntrinsics,
 ) -> [f64; 3] {
-    let z = f64::from(raw) / f64::from(depth_scale);
-    [(u - intr.cx) * z / intr.fx, (v - intr.cy) * z / intr.fy, z]
+    intr.back_project(u, v, f64::from(raw) / f64::from(depth_scale))
 }
 
 fn check_inputs(

@@ -538,11 +538,12 @@ impl SessionConfig {
         }
         probability("odometry.rgbd.confidence", o.confidence)?;
         probability("odometry.rgbd.features.ratio", o.features.ratio)?;
-        positive(
-            "odometry.rgbd.features.scale_factor",
-            o.features.scale_factor - 1.0,
-        )
-        .map_err(|_| bad("odometry.rgbd.features.scale_factor", "must be above 1"))?;
+        if !(o.features.scale_factor.is_finite() && o.features.scale_factor > 1.0) {
+            return Err(bad(
+                "odometry.rgbd.features.scale_factor",
+                "must be above 1",
+            ));
+        }
         positive("odometry.rgbd.inlier_min_m", o.inlier_min_m)?;
         positive("odometry.rgbd.max_speed_m_s", o.max_speed_m_s)?;
         positive("odometry.rgbd.max_turn_rate_rad_s", o.max_turn_rate_rad_s)?;

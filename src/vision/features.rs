@@ -270,19 +270,16 @@ fn centroid_angle(img: &GreyImage, x: usize, y: usize) -> f32 {
     (m01 as f32).atan2(m10 as f32)
 }
 
-/// The 256 point pairs of the BRIEF tests, drawn once from a fixed seed, uniform in a disc.
-fn brief_pattern() -> &'static [[(f32, f32); 2]; 256] {
-    static PATTERN: OnceLock<[[(f32, f32); 2]; 256]> = OnceLock::new();
-    PATTERN.get_or_init(|| {
-        let mut rng = ChaCha8Rng::seed_from_u64(0x0b1e_f256);
-        let mut point = || loop {
-            let (x, y) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            if x * x + y * y <= 1.0 {
-                return ((x * BRIEF_RADIUS) as f32, (y * BRIEF_RADIUS) as f32);
-            }
-        };
-        std::array::from_fn(|_| [point(), point()])
-    })
+/// The 256 point pairs of the BRIEF tests, from a fixed seed, uniform in a disc.
+fn brief_pattern() -> [[(f32, f32); 2]; 256] {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0b1e_f256);
+    let mut point = || loop {
+        let (x, y) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        if x * x + y * y <= 1.0 {
+            return ((x * BRIEF_RADIUS) as f32, (y * BRIEF_RADIUS) as f32);
+        }
+    };
+    std::array::from_fn(|_| [point(), point()])
 }
 
 /// Orientation bins of the rotated BRIEF pattern (12° each, as ORB does).
@@ -295,10 +292,11 @@ type PixelPattern = [[(i8, i8); 2]; 256];
 fn rotated_patterns() -> &'static [PixelPattern; ANGLE_BINS] {
     static ROTATED: OnceLock<Box<[PixelPattern; ANGLE_BINS]>> = OnceLock::new();
     ROTATED.get_or_init(|| {
+        let pattern = brief_pattern();
         Box::new(std::array::from_fn(|bin| {
             let angle = bin as f32 * std::f32::consts::TAU / ANGLE_BINS as f32;
             let (s, c) = angle.sin_cos();
-            brief_pattern().map(|pair| {
+            pattern.map(|pair| {
                 pair.map(|(px, py)| {
                     (
                         (c * px - s * py).round() as i8,

@@ -177,10 +177,9 @@ impl RgbdOdometry {
             return self.restart(lifted, TrackStatus::Lost, matches.len(), inliers);
         }
         self.camera = camera;
-        let since = kf_from_cur;
         let renew = (inliers as f64) < cfg.keyframe_inlier_frac * kf.lifted.points.len() as f64
-            || since.translation.vector.norm() >= cfg.keyframe_m
-            || since.rotation.angle() >= cfg.keyframe_rad;
+            || kf_from_cur.translation.vector.norm() >= cfg.keyframe_m
+            || kf_from_cur.rotation.angle() >= cfg.keyframe_rad;
         self.keyframe = Some(if renew {
             Keyframe { lifted, camera }
         } else {
@@ -230,12 +229,8 @@ impl RgbdOdometry {
             if !(self.config.min_depth_m..=self.config.max_depth_m).contains(&z) {
                 continue;
             }
-            let (u, v) = (f64::from(f.keypoint.x), f64::from(f.keypoint.y));
-            lifted.points.push(Vector3::new(
-                (u - intr.cx) * z / intr.fx,
-                (v - intr.cy) * z / intr.fy,
-                z,
-            ));
+            let p = intr.back_project(f64::from(f.keypoint.x), f64::from(f.keypoint.y), z);
+            lifted.points.push(Vector3::from(p));
             lifted.descriptors.push(f.descriptor);
         }
         lifted
