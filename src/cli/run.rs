@@ -220,16 +220,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let base: Vec<(f64, Pose2)> = session.trajectory();
     let base_traj = Trajectory::from_planar(base.iter().copied());
-    let mount = session.config().sensors.camera_mount;
     let has_camera = info.kind == "tum" || (info.kind == "sim" && args.sensors != "lidar");
     let sensor_traj = if has_camera {
         Trajectory {
-            poses: base
-                .iter()
-                .map(|(t, p)| dikslam::eval::TimedPose {
-                    stamp: *t,
-                    pose: mount.camera_pose(p),
-                })
+            poses: session
+                .camera_trajectory()
+                .into_iter()
+                .map(|(stamp, pose)| dikslam::eval::TimedPose { stamp, pose })
                 .collect(),
         }
     } else {

@@ -2,11 +2,13 @@
 
 mod angle;
 mod camera;
+mod off_plane;
 mod pose2;
 mod similarity;
 
 pub use angle::{deg_to_rad, rad_to_deg, wrap_angle};
 pub use camera::{CameraExtrinsics, CameraIntrinsics};
+pub use off_plane::OffPlane;
 pub use pose2::Pose2;
 pub use similarity::{Similarity, fit_similarity};
 

@@ -1,7 +1,7 @@
 //! Keyframes (pose, scan, place descriptors) and the per-frame trajectory anchored on them, so
 //! that a pose-graph correction moves the whole past trajectory with its keyframes.
 
-use crate::geometry::Pose2;
+use crate::geometry::{OffPlane, Pose2};
 use crate::sensors::Scan;
 use crate::vision::Signature;
 use serde::{Deserialize, Serialize};
@@ -48,6 +48,8 @@ pub struct TrajectoryEntry {
     pub stamp: f64,
     pub anchor: Option<usize>,
     pub relative: Pose2,
+    /// Height and tilt of the base, which keyframe moves leave as they are.
+    pub off_plane: OffPlane,
 }
 
 /// The session's trajectory: every processed frame, anchored on the keyframe current at its time.
@@ -57,8 +59,15 @@ pub struct AnchoredTrajectory {
 }
 
 impl AnchoredTrajectory {
-    /// Records a frame at map pose `pose`, anchored on `anchor` (index, pose) if there is one.
-    pub fn push(&mut self, stamp: f64, pose: &Pose2, anchor: Option<(usize, &Pose2)>) {
+    /// Records a frame at map pose `pose` (with `off_plane`), anchored on `anchor` (index,
+    /// pose) if there is one.
+    pub fn push(
+        &mut self,
+        stamp: f64,
+        pose: &Pose2,
+        off_plane: OffPlane,
+        anchor: Option<(usize, &Pose2)>,
+    ) {
         let (anchor, relative) = match anchor {
             Some((i, a)) => (Some(i), a.between(pose)),
             None => (None, *pose),
@@ -67,6 +76,7 @@ impl AnchoredTrajectory {
             stamp,
             anchor,
             relative,
+            off_plane,
         });
     }
 
@@ -101,5 +111,10 @@ impl AnchoredTrajectory {
                 (e.stamp, pose)
             })
             .collect()
+    }
+
+    /// Every frame's height and tilt, in the order of [`Self::poses`].
+    pub fn off_planes(&self) -> impl Iterator<Item = OffPlane> + '_ {
+        self.entries.iter().map(|e| e.off_plane)
     }
 }

@@ -17,7 +17,7 @@ use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{Candidate, PlaceIndex, looks_alike, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
-use crate::geometry::{Pose2, Pose3, wrap_angle};
+use crate::geometry::{OffPlane, Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
 use crate::vision::{GreyImage, RgbdOdometry, Signature, SignatureConfig, TrackStatus};
@@ -233,6 +233,8 @@ pub struct Session {
     visual: Option<RgbdOdometry>,
     /// The base pose RGB-D odometry gave on the last frame, in its own frame.
     last_visual: Option<Pose2>,
+    /// The base's height and tilt from RGB-D odometry (level without it).
+    off_plane: OffPlane,
     kidnap: KidnapDetector,
     kidnapped: bool,
     client_kidnap_flag: bool,
@@ -328,6 +330,7 @@ impl Session {
             seen_odometry: false,
             visual: None,
             last_visual: None,
+            off_plane: OffPlane::LEVEL,
             kidnap: KidnapDetector::default(),
             kidnapped: false,
             client_kidnap_flag: false,
@@ -397,6 +400,21 @@ impl Session {
     /// Every processed frame's (stamp, base pose), re-expressed after loop closures.
     pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
         self.trajectory.poses(&self.keyframes)
+    }
+
+    /// Every frame's (stamp, camera pose in the map frame): the base pose of
+    /// [`Self::trajectory`] with the height and tilt RGB-D odometry measured, and the mount.
+    pub fn camera_trajectory(&self) -> Vec<(f64, Pose3)> {
+        self.trajectory()
+            .into_iter()
+            .zip(self.trajectory.off_planes())
+            .map(|((t, p), off)| (t, self.camera_pose(&p, off)))
+            .collect()
+    }
+
+    /// The camera pose of base pose `base` with height and tilt `off`.
+    fn camera_pose(&self, base: &Pose2, off: OffPlane) -> Pose3 {
+        off.lift(base) * self.config.sensors.camera_mount.base_from_camera()
     }
 
     /// The grid as a ROS-style occupancy map.
@@ -502,9 +520,10 @@ impl Session {
         })
     }
 
-    /// The base pose by RGB-D odometry (§7), in its own frame, and whether the camera tracked
-    /// this frame; `None` without registered RGB and depth of the camera's size.
-    fn visual_base_pose(&mut self, frame: &Frame) -> Option<(Pose2, bool)> {
+    /// The base pose by RGB-D odometry (§7), in its own frame, split into its planar part and
+    /// its height and tilt, and whether the camera tracked this frame; `None` without
+    /// registered RGB and depth of the camera's size.
+    fn visual_base_pose(&mut self, frame: &Frame) -> Option<(Pose2, OffPlane, bool)> {
         let (rgb, depth) = (frame.rgb.as_ref()?, frame.depth.as_ref()?);
         let cam = self.config.sensors.camera;
         let fits = |w: u32, h: u32| w == cam.width && h == cam.height;
@@ -517,11 +536,8 @@ impl Session {
             .visual
             .get_or_insert_with(|| RgbdOdometry::new(rgbd, cam, base_from_camera));
         let track = vo.track(&GreyImage::from_rgb(rgb), depth, frame.stamp);
-        let base = track.camera * base_from_camera.inverse();
-        let r = base.rotation.to_rotation_matrix();
-        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-        let pose = Pose2::new(base.translation.x, base.translation.y, yaw);
-        Some((pose, track.status != TrackStatus::Lost))
+        let (pose, off_plane) = OffPlane::split(&(track.camera * base_from_camera.inverse()));
+        Some((pose, off_plane, track.status != TrackStatus::Lost))
     }
 
     /// The motion since the last frame from the configured source (§7, §9.2), and whether the
@@ -543,21 +559,26 @@ impl Session {
             None
         };
         let visual_delta = match (visual, self.last_visual) {
-            (Some((pose, true)), Some(prev)) => Some(prev.between(&pose)),
-            (Some((_, true)), None) => Some(Pose2::identity()),
+            (Some((pose, _, true)), Some(prev)) => Some(prev.between(&pose)),
+            (Some((_, _, true)), None) => Some(Pose2::identity()),
             _ => None,
         };
         self.last_visual = visual.map(|v| v.0);
-        if visual.is_none() {
-            // A gap in the RGB-D stream: the next tracked frame starts afresh.
-            self.visual = None;
+        match visual {
+            Some((_, off_plane, true)) => self.off_plane = off_plane,
+            Some(_) => {}
+            // A gap in the RGB-D stream: the next tracked frame starts afresh, level.
+            None => {
+                self.visual = None;
+                self.off_plane = OffPlane::LEVEL;
+            }
         }
         let delta = match self.config.odometry.source {
             OdometrySource::Wheel => wheel,
             OdometrySource::Auto => wheel.or(visual_delta),
             OdometrySource::Visual => visual_delta.or(wheel),
         };
-        (delta, visual.map(|v| v.1))
+        (delta, visual.map(|v| v.2))
     }
 
     /// The Fourier signature of the frame's image, after the illumination filters if they are on.
@@ -1256,7 +1277,8 @@ impl Session {
             .link_from
             .and_then(|i| self.keyframes.get(i))
             .map(|k| (k.id, &k.pose));
-        self.trajectory.push(stamp, &self.pose, anchor);
+        self.trajectory
+            .push(stamp, &self.pose, self.off_plane, anchor);
         self.last_stamp = Some(stamp);
         self.frames += 1;
         self.events.extend(events.iter().cloned());
@@ -1269,7 +1291,7 @@ impl Session {
         Ok(FrameResult {
             stamp,
             pose: self.pose,
-            camera_pose: self.config.sensors.camera_mount.camera_pose(&self.pose),
+            camera_pose: self.camera_pose(&self.pose, self.off_plane),
             status: self.status,
             fit_score: best_score,
             events,
