@@ -147,7 +147,7 @@ fn seen_from(frame: &Frame, cam: &CameraIntrinsics, motion: &Pose3) -> Frame {
 
 /// §7: roll, pitch and height come from the odometry into the output pose. A real TUM frame,
 /// then the same scene from 4 cm higher and pitched 2°: the session's camera poses rise and
-/// tilt by that much (a planar pose alone would keep both level).
+/// tilt by that much (a planar pose alone would keep both level), unless `planar_camera`.
 #[test]
 fn the_sessions_camera_poses_carry_the_odometrys_height_and_tilt() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tum/fr2_desk_mini");
@@ -158,18 +158,29 @@ fn the_sessions_camera_poses_carry_the_odometrys_height_and_tilt() {
     let pitch = nalgebra::Vector3::new(2f64.to_radians(), 0.0, 0.0);
     let motion = Pose3::new(up_optical, pitch);
     let second = seen_from(&first, &sensors.camera, &motion);
-    let mut session = Session::new(SessionConfig {
-        sensors,
-        ..SessionConfig::default()
-    })
-    .unwrap();
-    session.process(first).unwrap();
-    session.process(second).unwrap();
-    let poses = session.camera_trajectory();
-    assert_eq!(poses.len(), 2);
-    let (c0, c1) = (poses[0].1, poses[1].1);
-    let rise_m = c1.translation.z - c0.translation.z;
-    let tilt_deg = (c0.inverse() * c1).rotation.angle().to_degrees();
+    // The camera's rise (m) and turn (degrees) from the first frame to the second.
+    let rise_and_turn = |planar_camera: bool| {
+        let mut cfg = SessionConfig {
+            sensors,
+            ..SessionConfig::default()
+        };
+        cfg.odometry.planar_camera = planar_camera;
+        let mut session = Session::new(cfg).unwrap();
+        session.process(first.clone()).unwrap();
+        session.process(second.clone()).unwrap();
+        let poses = session.camera_trajectory();
+        assert_eq!(poses.len(), 2);
+        let (c0, c1) = (poses[0].1, poses[1].1);
+        (
+            c1.translation.z - c0.translation.z,
+            (c0.inverse() * c1).rotation.angle().to_degrees(),
+        )
+    };
+    let (rise_m, tilt_deg) = rise_and_turn(false);
     assert!((rise_m - 0.04).abs() < 0.005, "rise {rise_m} m");
     assert!((tilt_deg - 2.0).abs() < 0.3, "tilt {tilt_deg}°");
+    // A robot's camera (`planar_camera`) stays level: only the heading may turn.
+    let (rise_m, turn_deg) = rise_and_turn(true);
+    assert_eq!(rise_m, 0.0);
+    assert!(turn_deg < 0.5, "turn {turn_deg}°");
 }

@@ -44,8 +44,9 @@ pub struct RunArgs {
     /// Which sensors to use: all, lidar (drop the images) or rgbd (drop the lidar scans).
     #[arg(long, default_value = "all", value_parser = ["all", "lidar", "rgbd"])]
     sensors: String,
-    /// Drop the wheel odometry too, as for a handheld camera: the motion then comes from RGB-D
-    /// odometry (§7) where there are images, else from the scan matcher alone.
+    /// Drop the wheel odometry too, to try a handheld camera's motion source: RGB-D odometry
+    /// (§7) where there are images, else the scan matcher alone. A dataset with wheel odometry
+    /// is still a robot, so its camera poses stay level (`odometry.planar_camera`).
     #[arg(long)]
     no_wheel_odometry: bool,
 }
@@ -172,6 +173,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let data = datasets::open(&args.dataset, args.format)?;
     let info = data.info()?;
     cfg.sensors = data.sensor_config();
+    // Dropping a wheeled platform's odometry leaves a robot: its camera stays level.
+    if args.no_wheel_odometry && data.odometry()?.is_some() {
+        cfg.odometry.planar_camera = true;
+    }
     let mut session = Session::new(cfg)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating {}", args.output.display()))?;

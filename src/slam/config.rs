@@ -310,6 +310,10 @@ pub enum OdometrySource {
 pub struct OdometryConfig {
     pub source: OdometrySource,
     pub rgbd: RgbdOdometryConfig,
+    /// Keep the camera at its mount's height and tilt even where RGB-D odometry measures them:
+    /// a robot without wheel odometry, whose camera does not leave the plane. Off (§7): a
+    /// handheld camera's poses carry the odometry's height, roll and pitch.
+    pub planar_camera: bool,
 }
 
 /// How a session is set up: its sensors, the seed of everything random, and every stage.

@@ -565,7 +565,9 @@ impl Session {
         };
         self.last_visual = visual.map(|v| v.0);
         match visual {
-            Some((_, off_plane, true)) => self.off_plane = off_plane,
+            Some((_, off_plane, true)) if !self.config.odometry.planar_camera => {
+                self.off_plane = off_plane;
+            }
             Some(_) => {}
             // A gap in the RGB-D stream: the next tracked frame starts afresh, level.
             None => {
