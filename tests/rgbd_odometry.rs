@@ -106,10 +106,7 @@ fn seen_from(frame: &Frame, cam: &CameraIntrinsics, motion: &Pose3) -> Frame {
             };
             let p = cam.back_project(u as f64, v as f64, f64::from(z));
             let q = to_new * nalgebra::Point3::new(p[0], p[1], p[2]);
-            let (nu, nv) = (
-                (cam.fx * q.x / q.z + cam.cx).round(),
-                (cam.fy * q.y / q.z + cam.cy).round(),
-            );
+            let [nu, nv] = cam.project([q.x, q.y, q.z]).map(f64::round);
             if q.z <= 0.0 || nu < 0.0 || nv < 0.0 || nu >= w as f64 || nv >= h as f64 {
                 continue;
             }

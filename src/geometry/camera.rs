@@ -68,6 +68,15 @@ impl CameraIntrinsics {
         ]
     }
 
+    /// The pixel (u, v) at which the optical-frame point `p` (z > 0) is seen; the inverse of
+    /// [`Self::back_project`].
+    pub fn project(&self, p: [f64; 3]) -> [f64; 2] {
+        [
+            self.fx * p[0] / p[2] + self.cx,
+            self.fy * p[1] / p[2] + self.cy,
+        ]
+    }
+
     /// Half the horizontal field of view, in radians (ALGORITHMS §6: atan(max(cx, W−1−cx)/fx)).
     pub fn half_hfov(&self) -> f64 {
         let w1 = f64::from(self.width) - 1.0;
@@ -140,6 +149,16 @@ mod tests {
     fn default_half_fov_matches_the_spec() {
         let deg = CameraIntrinsics::kinect_640x480().half_hfov().to_degrees();
         assert!((deg - 31.3).abs() < 0.05, "{deg}");
+    }
+
+    #[test]
+    fn projecting_a_back_projected_pixel_gives_the_pixel() {
+        let k = CameraIntrinsics::kinect_640x480();
+        let [u, v] = k.project(k.back_project(100.25, 411.5, 2.75));
+        assert!(
+            (u - 100.25).abs() < 1e-9 && (v - 411.5).abs() < 1e-9,
+            "{u} {v}"
+        );
     }
 
     #[test]

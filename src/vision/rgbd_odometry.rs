@@ -324,9 +324,7 @@ impl RgbdOdometry {
     ) -> Pose3 {
         let intr = &self.intrinsics;
         let delta = self.config.huber_px;
-        let pixel = |p: &Vector3<f64>| {
-            Vector2::new(intr.fx * p.x / p.z + intr.cx, intr.fy * p.y / p.z + intr.cy)
-        };
+        let pixel = |p: &Vector3<f64>| Vector2::from(intr.project([p.x, p.y, p.z]));
         let huber = |e: f64| {
             if e <= delta {
                 0.5 * e * e
