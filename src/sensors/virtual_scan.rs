@@ -142,7 +142,7 @@ pub fn virtual_scan(
     let bins = ((2.0 * half) / cfg.bin_width_rad).ceil().max(1.0) as usize;
     let phi_min = -(bins as f64) * cfg.bin_width_rad / 2.0;
 
-    let mut in_band: Vec<Vec<f64>> = vec![Vec::new(); bins];
+    let mut in_band: Vec<Vec<(f64, f64)>> = vec![Vec::new(); bins];
     let mut clear = vec![f64::INFINITY; bins];
     let mut clear_count = vec![0usize; bins];
     let centre_in_band = c.z >= cfg.band_min_m && c.z <= cfg.band_max_m;
@@ -170,7 +170,7 @@ pub fn virtual_scan(
             }
             let b = b as usize;
             if p.z >= cfg.band_min_m && p.z <= cfg.band_max_m {
-                in_band[b].push(rho);
+                in_band[b].push((rho, p_c[2]));
             } else if centre_in_band {
                 let limit = if p.z < cfg.band_min_m {
                     cfg.band_min_m
@@ -185,7 +185,7 @@ pub fn virtual_scan(
     }
     let hit: Vec<f64> = in_band
         .iter_mut()
-        .map(|r| nearest_surface(r, cfg.noise_per_m))
+        .map(|r| nearest_surface(r, cfg.noise_per_m, rmax))
         .collect();
     let ranges_m = hit
         .iter()
@@ -210,17 +210,24 @@ pub fn virtual_scan(
     })
 }
 
-/// The range of the nearest surface in a bin: the median of the points within six noise σ of
-/// the nearest one. ALGORITHMS §6 takes the minimum, which under σ_z ∝ z² noise reads a wall
-/// 2σ short (≈ 5 cm at 4 m) and makes a robot driving at it appear to move too little.
-fn nearest_surface(ranges: &mut [f64], noise_per_m: f64) -> f64 {
-    ranges.sort_by(f64::total_cmp);
-    let Some(&first) = ranges.first() else {
+/// The range of the nearest surface in a bin: the median of the points (horizontal range,
+/// optical depth) within six noise σ of the nearest one. ALGORITHMS §6 takes the minimum, which
+/// under σ_z ∝ z² noise reads a wall 2σ short (≈ 5 cm at 4 m) and makes a robot driving at it
+/// appear to move too little. A surface whose median depth lies within 2σ of `depth_max_m` has
+/// lost its far readings to the limit and would read short the same way: it gives no return.
+fn nearest_surface(points: &mut [(f64, f64)], noise_per_m: f64, depth_max_m: f64) -> f64 {
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let Some(&(first, _)) = points.first() else {
         return f64::INFINITY;
     };
     let limit = first + 6.0 * noise_per_m * first * first + 0.01;
-    let n = ranges.partition_point(|&r| r <= limit);
-    ranges[n / 2]
+    let n = points.partition_point(|&(r, _)| r <= limit);
+    let mut depths: Vec<f64> = points[..n].iter().map(|p| p.1).collect();
+    depths.sort_by(f64::total_cmp);
+    if depths[n / 2] > depth_max_m - 2.0 * noise_per_m * depth_max_m * depth_max_m {
+        return f64::INFINITY;
+    }
+    points[n / 2].0
 }
 
 /// The `depthimage_to_laserscan` fallback for a level camera (§6): over the central
@@ -343,6 +350,25 @@ mod tests {
         assert!(vs.clear_range_m.iter().all(|r| r.is_none()));
         let fb = depth_to_laserscan(&depth, &intr, 10, 0.3, 4.0).unwrap();
         assert!(fb.ranges_m.iter().all(|r| r.is_none()));
+    }
+
+    /// A wall whose depth lies within 2σ of the range limit loses its far readings to the limit,
+    /// so what is left reads short; it gives no return rather than a biased one.
+    #[test]
+    fn a_wall_at_the_range_limit_gives_no_biased_return() {
+        let intr = CameraIntrinsics::kinect_640x480();
+        let cfg = VirtualScanConfig::default();
+        let limit = f64::from(cfg.range_max_m);
+        let sigma = cfg.noise_per_m * limit * limit;
+        let near_limit = level_scan(&wall_image(&intr, 0.5, limit - sigma, 1.0), &intr);
+        let axis = near_limit.scan.len() / 2;
+        assert_eq!(near_limit.scan.ranges_m[axis], None);
+        let inside = level_scan(&wall_image(&intr, 0.5, limit - 3.0 * sigma, 1.0), &intr);
+        let r = inside.scan.ranges_m[axis].map(f64::from);
+        assert!(
+            r.is_some_and(|r| (r - (limit - 3.0 * sigma)).abs() < 1e-3),
+            "{r:?}"
+        );
     }
 
     #[test]

@@ -213,6 +213,11 @@ pub struct RefineConfig {
     /// the matcher slid 0.3–0.4 m along classroom walls and desks at equal score). A lidar's
     /// full view pins every direction; gating it too cost intel 0.078 → 0.153 m.
     pub depth_min_gain: f64,
+    /// Refine a virtual scan also where wheel odometry drives the prediction. Off: against
+    /// keyframes that end behind the newest wall, the match slides back along it about 1 mm a
+    /// frame, which wheel odometry does not (RGB-D static route, seed 3, 120 s: ATE 0.017 m
+    /// without, 0.059 m with). RGB-D odometry drifts more, and gains from it (0.45 → 0.17 m).
+    pub narrow_with_wheels: bool,
 }
 
 impl Default for RefineConfig {
@@ -226,6 +231,7 @@ impl Default for RefineConfig {
             recover_window_xy_m: 1.0,
             recover_min_score: 0.8,
             depth_min_gain: 0.1,
+            narrow_with_wheels: false,
         }
     }
 }

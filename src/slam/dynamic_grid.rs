@@ -221,6 +221,27 @@ impl DynamicGrid {
         near_wall || self.observed(c)
     }
 
+    /// Whether a beam from `origin` ending at `end` ends on an observed cell or just behind an
+    /// occupied one as seen along the beam. Unlike [`Self::is_known`], a beam ending beside a
+    /// mapped wall's end (the same wall, seen a little further along) does not count: scored,
+    /// it pulls the pose back along the wall.
+    pub fn is_known_along(&self, origin: (f64, f64), end: (f64, f64)) -> bool {
+        if self.observed(self.cell_of(end.0, end.1)) {
+            return true;
+        }
+        let (dx, dy) = (end.0 - origin.0, end.1 - origin.1);
+        let len = dx.hypot(dy);
+        if len < 1e-9 {
+            return false;
+        }
+        let step = self.config.resolution_m / len;
+        (1..=2).any(|k| {
+            let t = f64::from(k) * step;
+            let c = self.cell_of(end.0 - t * dx, end.1 - t * dy);
+            self.state(c) == CellState::Occupied
+        })
+    }
+
     /// Fraction of the points that fall on an observed cell or next to an occupied one: a scan
     /// that reaches beyond the map, or hits a wall just past the free space seen so far, says
     /// nothing about whether the pose is right.
@@ -564,6 +585,39 @@ mod tests {
         let beside = [(0.5, 1.5 * r), (0.5, 0.0)];
         assert_eq!(g.known_fraction(beside.into_iter()), 0.5);
         assert_eq!(g.known_fraction(std::iter::empty()), 0.0);
+    }
+
+    #[test]
+    fn a_beam_past_a_walls_mapped_end_is_not_known_along_it() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        // A wall along y = 1.52 seen from the origin from x = 0 to x = 2.01, a beam every 0.5°.
+        let (wall_y, end_x) = (1.52f64, 2.01);
+        let lo = wall_y.atan2(end_x);
+        let inc = 0.5f64.to_radians();
+        let n = ((std::f64::consts::FRAC_PI_2 - lo) / inc) as usize + 1;
+        let ranges: Vec<Option<f32>> = (0..n)
+            .map(|i| Some((wall_y / (lo + i as f64 * inc).sin()) as f32))
+            .collect();
+        let scan = Scan {
+            angle_min_rad: lo,
+            angle_increment_rad: inc,
+            range_min_m: 0.1,
+            range_max_m: 10.0,
+            ranges_m: ranges,
+        };
+        g.insert_scan(&Pose2::identity(), &scan, None, 0.0);
+        let r = g.resolution_m();
+        let origin = (0.5, 0.0);
+        // On the wall, and just behind it along the beam: known.
+        assert!(g.is_known_along(origin, (1.0, wall_y)));
+        assert!(g.is_known_along(origin, (1.0, wall_y + 1.5 * r)));
+        // The same wall a cell past its mapped end: beside an occupied cell, so `is_known`
+        // counts it, but nothing along the beam was ever seen.
+        let past_end = (end_x + 1.3 * r, wall_y);
+        assert!(g.is_known(past_end.0, past_end.1));
+        assert!(!g.is_known_along(origin, past_end));
+        // Free space the scan cleared stays known.
+        assert!(g.is_known_along(origin, (1.0, 0.75)));
     }
 
     #[test]

@@ -938,12 +938,16 @@ impl Session {
             .mcl
             .field_radius_m
             .min(max_range + self.config.mcl.d_max_m + 1.0);
+        let depth = meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some());
+        // A depth camera's few beams fall largely on the walls the last frames added; a field
+        // that lacks them pulls the estimate back onto the mapped part, frame after frame.
+        let max_flips = if depth { 0 } else { FIELD_MAX_FLIPS };
         let stale = self.field.is_stale(
             predicted.x,
             predicted.y,
             radius,
             self.config.mcl.field_every_frames,
-            FIELD_MAX_FLIPS,
+            max_flips,
         );
         if stale && !beams.is_empty() {
             self.field
@@ -956,14 +960,16 @@ impl Session {
         let mut best_score = None;
         let mut n_eff = filter.len() as f64;
         let particles = filter.len() as f64;
-        let depth = meas.as_ref().is_some_and(|m| m.clear_ranges_m.is_some());
         // A virtual scan sees only a few metres ahead, so each frame's new wall lies just past
         // the mapped part; scored, it pulls the cloud back onto the old wall (the estimate fell
         // 3 cm a frame behind odometry along a classroom). Only beams ending in mapped space at
         // the prediction are scored.
         let known;
         let scored = if depth {
-            known = beams.filtered(&predicted, |x, y| self.grid.is_known(x, y));
+            let origin = predicted.compose(&mount);
+            known = beams.filtered(&predicted, |x, y| {
+                self.grid.is_known_along((origin.x, origin.y), (x, y))
+            });
             &known
         } else {
             &beams
@@ -992,9 +998,11 @@ impl Session {
         timer.lap("correct");
 
         let mut match_score = None;
+        let wheel_driven = frame.odometry.is_some() && visual_tracked != Some(true);
         if self.config.stages.scan_refinement
             && !first
             && !self.kidnapped
+            && (!depth || !wheel_driven || self.config.refine.narrow_with_wheels)
             && let Some(m) = &meas
             && !self.keyframes.is_empty()
         {
