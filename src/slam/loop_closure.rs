@@ -52,6 +52,8 @@ pub struct Closure {
     pub pose: Pose2,
     /// Fraction of `to`'s beams explained by `from`'s neighbourhood at that pose.
     pub score: f64,
+    /// The match's information about `pose` (map frame), where it pins all three axes.
+    pub match_information: Option<Matrix3<f64>>,
 }
 
 /// The pose graph over the keyframes and the path length travelled up to each.
@@ -77,10 +79,24 @@ fn link_information(d: &Pose2) -> Matrix3<f64> {
     ))
 }
 
-/// Information of a verified loop edge (σ 5 cm, 1°).
-fn loop_information() -> Matrix3<f64> {
+/// Information of a verified loop edge: σ 5 cm and 1°, plus the match's own uncertainty
+/// (`match_information`, map frame) turned into `from`'s frame, so that a narrow view of one
+/// wall pulls the graph across the wall and hardly along it.
+fn loop_information(from: &Pose2, match_information: Option<&Matrix3<f64>>) -> Matrix3<f64> {
     let s_th = 1f64.to_radians();
-    Matrix3::from_diagonal(&nalgebra::Vector3::new(400.0, 400.0, 1.0 / (s_th * s_th)))
+    let base = Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        0.05 * 0.05,
+        0.05 * 0.05,
+        s_th * s_th,
+    ));
+    let (s, c) = from.theta.sin_cos();
+    let to_from = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+    let matched = match_information
+        .and_then(|i| i.try_inverse())
+        .map_or_else(Matrix3::zeros, |cov| to_from * cov * to_from.transpose());
+    (base + matched)
+        .try_inverse()
+        .unwrap_or_else(|| base.try_inverse().unwrap_or_else(Matrix3::identity))
 }
 
 impl LoopCloser {
@@ -328,6 +344,7 @@ impl LoopCloser {
                     to: k,
                     pose: m.pose,
                     score: m.score,
+                    match_information: Some(m.information),
                 };
                 let better = best.is_none_or(|b| {
                     closure
@@ -357,7 +374,7 @@ impl LoopCloser {
             from: c.from,
             to: c.to,
             measurement: from.pose.between(&c.pose),
-            information: loop_information(),
+            information: loop_information(&from.pose, c.match_information.as_ref()),
             kind: EdgeKind::Loop,
         })?;
         self.link(c.from, c.to);
@@ -405,6 +422,30 @@ mod tests {
     }
 
     #[test]
+    fn a_loop_edge_is_weak_where_its_match_is() {
+        let plain = loop_information(&Pose2::identity(), None);
+        assert!((plain[(0, 0)] - 400.0).abs() < 1e-9 && (plain[(1, 1)] - 400.0).abs() < 1e-9);
+        // A match that pins the map's y and θ well but its x only to 0.5 m (one wall along x),
+        // seen from a keyframe turned 90°: along the wall is the keyframe's y.
+        let weak_x = Matrix3::from_diagonal(&nalgebra::Vector3::new(4.0, 1e6, 1e8));
+        let from = Pose2::new(3.0, 1.0, std::f64::consts::FRAC_PI_2);
+        let info = loop_information(&from, Some(&weak_x));
+        let cov = info.try_inverse().unwrap();
+        assert!(
+            (cov[(1, 1)] - (0.05f64.powi(2) + 0.25)).abs() < 1e-6,
+            "{cov}"
+        );
+        assert!(
+            (cov[(0, 0)] - (0.05f64.powi(2) + 1e-6)).abs() < 1e-6,
+            "{cov}"
+        );
+        // A sharp lidar match leaves the edge as it was, within a hundredth.
+        let sharp = Matrix3::from_diagonal(&nalgebra::Vector3::new(1e6, 1e6, 1e8));
+        let info = loop_information(&from, Some(&sharp));
+        assert!((info[(0, 0)] / plain[(0, 0)] - 1.0).abs() < 0.01, "{info}");
+    }
+
+    #[test]
     fn hop_distances_run_through_loop_edges() {
         let mut kfs = Vec::new();
         let mut lc = LoopCloser::new();
@@ -418,6 +459,7 @@ mod tests {
             to: 36,
             pose: kfs[36].pose,
             score: 1.0,
+            match_information: None,
         };
         lc.add_closure(&kfs, &c).unwrap();
         let hops = lc.within_hops(39, 10);
@@ -472,6 +514,7 @@ mod tests {
                     to: 78,
                     pose: kfs[78].pose,
                     score: 1.0,
+                    match_information: None,
                 };
                 closed.add_closure(&kfs, &c).unwrap();
             }
@@ -505,6 +548,7 @@ mod tests {
             to: 16,
             pose: Pose2::identity(),
             score: 1.0,
+            match_information: None,
         };
         lc.add_closure(&kfs, &c).unwrap();
         let moved = lc.optimise(&mut kfs).unwrap();

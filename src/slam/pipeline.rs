@@ -204,6 +204,10 @@ const NARROW_MIN_CONSTRAINT_RATIO: f64 = 0.05;
 
 /// Beams of a narrow view in mapped space that the particles are weighed on, at least.
 const MIN_NARROW_SCORED_BEAMS: usize = 20;
+/// A cloud whose heading σ dead reckoning spread past this (a stretch with nothing in range) is
+/// weighed on a narrow view only with twice as many beams: on the first 20 after a 30 s blind
+/// stretch (σ 12° and 1.2 m) it was pulled 2° the wrong way, and false kidnaps followed.
+const SPREAD_CLOUD_SIGMA_THETA_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
 
 /// Whether a scan sees too little around it (a depth camera) to tell places apart by geometry.
 fn is_narrow(scan: &Scan) -> bool {
@@ -977,7 +981,8 @@ impl Session {
         // A few beams of a narrow view pick a wrong mode of a cloud that dead reckoning
         // spread (RGB-D static route, seed 3: 15 beams after 40 s blind turned it 23°).
         let enough = if depth {
-            scored.len() >= MIN_NARROW_SCORED_BEAMS
+            let spread = prior_cov[(2, 2)].sqrt() > SPREAD_CLOUD_SIGMA_THETA_RAD;
+            scored.len() >= MIN_NARROW_SCORED_BEAMS * if spread { 2 } else { 1 }
         } else {
             !scored.is_empty()
         };
