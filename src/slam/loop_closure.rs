@@ -7,7 +7,7 @@ use super::keyframes::Keyframe;
 use super::place_recognition::{Candidate, PlaceIndex, neighbourhood, neighbourhood_reference};
 use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
 use super::scan_matcher::{
-    MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, scan_points,
+    MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, is_narrow, scan_points,
 };
 use crate::geometry::Pose2;
 use nalgebra::Matrix3;
@@ -52,7 +52,8 @@ pub struct Closure {
     pub pose: Pose2,
     /// Fraction of `to`'s beams explained by `from`'s neighbourhood at that pose.
     pub score: f64,
-    /// The match's information about `pose` (map frame), where it pins all three axes.
+    /// The match's information about `pose` (map frame), for a narrow view. A lidar's full view
+    /// pins every direction; its match's covariance, added, cost edmonton 0.182 → 0.248 m.
     pub match_information: Option<Matrix3<f64>>,
 }
 
@@ -79,9 +80,9 @@ fn link_information(d: &Pose2) -> Matrix3<f64> {
     ))
 }
 
-/// Information of a verified loop edge: σ 5 cm and 1°, plus the match's own uncertainty
-/// (`match_information`, map frame) turned into `from`'s frame, so that a narrow view of one
-/// wall pulls the graph across the wall and hardly along it.
+/// Information of a verified loop edge: σ 5 cm and 1°, plus the match's own uncertainty where
+/// given (`match_information`, map frame) turned into `from`'s frame, so that a narrow view of
+/// one wall pulls the graph across the wall and hardly along it.
 fn loop_information(from: &Pose2, match_information: Option<&Matrix3<f64>>) -> Matrix3<f64> {
     let s_th = 1f64.to_radians();
     let base = Matrix3::from_diagonal(&nalgebra::Vector3::new(
@@ -344,7 +345,7 @@ impl LoopCloser {
                     to: k,
                     pose: m.pose,
                     score: m.score,
-                    match_information: Some(m.information),
+                    match_information: is_narrow(&newest.scan).then_some(m.information),
                 };
                 let better = best.is_none_or(|b| {
                     closure

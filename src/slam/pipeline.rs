@@ -16,7 +16,7 @@ use super::mcl::{
 use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{Candidate, PlaceIndex, looks_alike, rank_signatures, verify};
 use super::scan_descriptor::ScanDescriptor;
-use super::scan_matcher::{ScanMatcherConfig, SearchWindow, scan_points};
+use super::scan_matcher::{ScanMatcherConfig, SearchWindow, is_narrow, scan_points};
 use crate::geometry::{OffPlane, Pose2, Pose3, wrap_angle};
 use crate::sensors::{Frame, Scan, SensorError, VirtualScanConfig, virtual_scan};
 use crate::vision::filters::{FilterConfig, filter_frame};
@@ -194,9 +194,6 @@ impl Timer {
 /// Occupied cells that may appear or vanish before the likelihood field is rebuilt early (it
 /// sees nothing else of the grid; free space and unknown cells do not count).
 const FIELD_MAX_FLIPS: usize = 100;
-/// The narrowest view the wide heading search runs on: a depth camera's 57° of plain wall
-/// matches at many headings.
-const MIN_RECOVER_FOV_RAD: f64 = 2.0 * std::f64::consts::FRAC_PI_3;
 /// How well a narrow view's match with a keyframe must pin its weakest direction to count as
 /// a place found: on the RGB-D static route, the place that drew every false relocalisation
 /// (a corner seen from the middle of a room) verified at 0.020–0.028.
@@ -208,11 +205,6 @@ const MIN_NARROW_SCORED_BEAMS: usize = 20;
 /// weighed on a narrow view only with twice as many beams: on the first 20 after a 30 s blind
 /// stretch (σ 12° and 1.2 m) it was pulled 2° the wrong way, and false kidnaps followed.
 const SPREAD_CLOUD_SIGMA_THETA_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
-
-/// Whether a scan sees too little around it (a depth camera) to tell places apart by geometry.
-fn is_narrow(scan: &Scan) -> bool {
-    scan.angle_max_rad() - scan.angle_min_rad < MIN_RECOVER_FOV_RAD
-}
 
 /// A search for a place elsewhere that found none is not repeated until the estimate has moved
 /// this far or turned this much, or the fit has changed this much (a carry changes the view, not

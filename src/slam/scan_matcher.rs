@@ -199,6 +199,15 @@ pub enum MatchError {
     Unconstrained { ratio: f64 },
 }
 
+/// The narrowest view that is not narrow: a depth camera's 57° of plain wall matches at many
+/// headings, and leaves a direction free along it.
+const MIN_WIDE_FOV_RAD: f64 = 2.0 * std::f64::consts::FRAC_PI_3;
+
+/// Whether a scan sees too little around it (a depth camera) to tell places apart by geometry.
+pub fn is_narrow(scan: &Scan) -> bool {
+    scan.angle_max_rad() - scan.angle_min_rad < MIN_WIDE_FOV_RAD
+}
+
 /// The points of a scan's returns in the base frame of a sensor mounted at `mount`.
 pub fn scan_points(scan: &Scan, mount: &Pose2) -> Vec<[f64; 2]> {
     scan.returns()
