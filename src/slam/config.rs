@@ -215,8 +215,9 @@ pub struct RefineConfig {
     pub depth_min_gain: f64,
     /// Refine a virtual scan also where wheel odometry drives the prediction. Off: against
     /// keyframes that end behind the newest wall, the match slides back along it about 1 mm a
-    /// frame, which wheel odometry does not (RGB-D static route, seed 3, 120 s: ATE 0.017 m
-    /// without, 0.059 m with). RGB-D odometry drifts more, and gains from it (0.45 → 0.17 m).
+    /// frame, which wheel odometry does not (RGB-D static route, seed 3, 120 s, loop closure
+    /// off: ATE 0.017 m without, 0.059 m with). RGB-D odometry drifts more, and gains from it
+    /// (the same run without wheels, loop closure on: 0.46 m without, 0.17 m with).
     pub narrow_with_wheels: bool,
 }
 

@@ -440,7 +440,7 @@ mod tests {
             (cov[(0, 0)] - (0.05f64.powi(2) + 1e-6)).abs() < 1e-6,
             "{cov}"
         );
-        // A sharp lidar match leaves the edge as it was, within a hundredth.
+        // A match that pins every direction to a millimetre leaves the edge as it was.
         let sharp = Matrix3::from_diagonal(&nalgebra::Vector3::new(1e6, 1e6, 1e8));
         let info = loop_information(&from, Some(&sharp));
         assert!((info[(0, 0)] / plain[(0, 0)] - 1.0).abs() < 0.01, "{info}");
