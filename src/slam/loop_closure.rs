@@ -5,7 +5,7 @@
 use super::config::KeyframeConfig;
 use super::keyframes::Keyframe;
 use super::place_recognition::{Candidate, PlaceIndex, neighbourhood, neighbourhood_reference};
-use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError};
+use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError, rotation};
 use super::scan_matcher::{
     MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, is_narrow, scan_points,
 };
@@ -90,8 +90,7 @@ fn loop_information(from: &Pose2, match_information: Option<&Matrix3<f64>>) -> M
         0.05 * 0.05,
         s_th * s_th,
     ));
-    let (s, c) = from.theta.sin_cos();
-    let to_from = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+    let to_from = rotation(from.theta).transpose();
     let matched = match_information
         .and_then(|i| i.try_inverse())
         .map_or_else(Matrix3::zeros, |cov| to_from * cov * to_from.transpose());

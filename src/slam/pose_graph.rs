@@ -147,7 +147,7 @@ pub struct PoseGraph {
 }
 
 /// Rotation of (x, y, θ) by θ about the z axis.
-fn rotation(theta: f64) -> Matrix3<f64> {
+pub(super) fn rotation(theta: f64) -> Matrix3<f64> {
     let (s, c) = theta.sin_cos();
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
