@@ -69,7 +69,8 @@ pub struct MclConfig {
     /// and err together, so weighted like lidar they overrule odometry and the filter drifts.
     pub depth_temperature: f64,
     pub max_beams: usize,
-    /// Recompute the likelihood field every this many frames (or on large changes).
+    /// Rebuild the likelihood field once it has served this many frames (sooner on large
+    /// changes); 6 is the setting every lidar and CARMEN number was measured with.
     pub field_every_frames: usize,
     /// Half-size of the likelihood-field window around the pose.
     pub field_radius_m: f64,
@@ -92,7 +93,7 @@ impl Default for MclConfig {
             temperature: 0.3,
             depth_temperature: 0.05,
             max_beams: 60,
-            field_every_frames: 5,
+            field_every_frames: 6,
             field_radius_m: 22.0,
         }
     }

@@ -260,7 +260,8 @@ impl FieldCache {
         self.field.as_ref()
     }
 
-    /// Frames since the field was built.
+    /// Frames since the field was built; the caller ages it at the start of each frame, so a
+    /// field built on the last frame is one frame old.
     pub fn age_frames(&self) -> usize {
         self.frames_since
     }

@@ -938,6 +938,7 @@ impl Session {
         // A depth camera's few beams fall largely on the walls the last frames added; a field
         // that lacks them pulls the estimate back onto the mapped part, frame after frame.
         let max_flips = if depth { 0 } else { FIELD_MAX_FLIPS };
+        self.field.age();
         let stale = self.field.is_stale(
             predicted.x,
             predicted.y,
@@ -948,8 +949,6 @@ impl Session {
         if stale && !beams.is_empty() {
             self.field
                 .rebuild(&self.grid, predicted.x, predicted.y, radius, model);
-        } else {
-            self.field.age();
         }
         timer.lap("field");
 
@@ -1403,6 +1402,24 @@ mod tests {
         assert_eq!(s.trajectory().len(), 40);
         let map = s.occupancy_map();
         assert!(map.cells.iter().any(|&c| c > 65));
+    }
+
+    #[test]
+    fn the_likelihood_field_serves_field_every_frames_frames() {
+        let mut c = lidar_config();
+        c.mcl.field_every_frames = 3;
+        let mut s = Session::new(c).unwrap();
+        let still = Pose2::identity();
+        let ages: Vec<usize> = (0..12)
+            .map(|k| {
+                s.process(frame(f64::from(k) * 0.1, &still, &still))
+                    .unwrap();
+                s.field.age_frames()
+            })
+            .collect();
+        // Built on the first frame, rebuilt on the second (the first scan flipped its cells),
+        // then every third.
+        assert_eq!(ages, [0, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1]);
     }
 
     #[test]
