@@ -99,7 +99,8 @@ impl ChangeTracker {
     /// with a new id). A region close to a reported one of the same kind updates it instead.
     /// A removed cell with an occupied cell now within the margin, or an appeared cell with
     /// one occupied in the reference within it, is left out: a wall seen a cell off, or
-    /// thinned at a grazing angle, flips cells there, and nothing was moved.
+    /// thinned at a grazing angle, flips cells there, and nothing was moved. So is a removed
+    /// cell no ray has passed well clear of its surface since its last hit (`is_open`).
     pub fn detect(&mut self, grid: &DynamicGrid, config: &ChangeConfig) -> Vec<ChangeRegion> {
         let m = config.structure_margin_cells;
         let near = |(x, y): CellIndex, occupied: &dyn Fn(CellIndex) -> bool| {
@@ -111,7 +112,7 @@ impl ChangeTracker {
             .changed
             .iter()
             .filter(|&(&c, &kind)| match kind {
-                ChangeKind::Removed => !near(c, &occupied_now),
+                ChangeKind::Removed => grid.is_open(c) && !near(c, &occupied_now),
                 ChangeKind::Appeared => !near(c, &occupied_before),
             })
             .map(|(&c, &k)| (c, k))

@@ -31,6 +31,11 @@ pub struct GridConfig {
     pub clamp_max: f64,
     /// Beams longer than this only clear free space up to it and mark nothing.
     pub max_insert_range_m: f64,
+    /// A ray's miss is evidence of open space only this far from the surface the ray hit, or
+    /// farther. Change detection calls an occupied cell removed only on such evidence: a wall
+    /// mapped a few centimetres off (drift that a later loop closure takes out) and seen
+    /// again at a grazing angle is missed only close to the wall.
+    pub open_band_m: f64,
 }
 
 impl Default for GridConfig {
@@ -44,6 +49,7 @@ impl Default for GridConfig {
             clamp_min: 0.12,
             clamp_max: 0.97,
             max_insert_range_m: 30.0,
+            open_band_m: 0.125,
         }
     }
 }
@@ -451,6 +457,12 @@ impl SessionConfig {
             ));
         }
         positive("grid.max_insert_range_m", g.max_insert_range_m)?;
+        if !(g.open_band_m.is_finite() && g.open_band_m >= 0.0) {
+            return Err(bad(
+                "grid.open_band_m",
+                "must be a finite distance of at least 0",
+            ));
+        }
         let m = &self.mcl;
         if m.particles == 0 || m.particles > 100_000 {
             return Err(bad("mcl.particles", "must lie in 1..=100000"));

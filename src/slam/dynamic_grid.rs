@@ -94,6 +94,10 @@ struct Cell {
     streak: u16,
     /// Scan counter of the last update, so a cell is updated at most once per scan.
     scan_id: u32,
+    /// A ray passed the cell well clear of the surface it hit (or hit nothing), and no hit
+    /// came since: evidence of open space, which a wall seen a few centimetres off at a
+    /// grazing angle does not give.
+    open: bool,
 }
 
 const NEVER: Cell = Cell {
@@ -101,6 +105,7 @@ const NEVER: Cell = Cell {
     t_last: -1.0,
     streak: 0,
     scan_id: 0,
+    open: false,
 };
 
 #[derive(Debug, Clone)]
@@ -260,6 +265,13 @@ impl DynamicGrid {
         }
     }
 
+    /// Whether a ray passed the cell well clear of the surface it hit since its last hit
+    /// (see [`GridConfig::open_band_m`]).
+    pub fn is_open(&self, c: CellIndex) -> bool {
+        let (k, i) = split(c);
+        self.chunks.get(&k).is_some_and(|ch| ch.cells[i].open)
+    }
+
     /// The discrete state of a cell as last observed.
     pub fn state(&self, c: CellIndex) -> CellState {
         let (k, i) = split(c);
@@ -363,10 +375,10 @@ impl DynamicGrid {
         }
     }
 
-    /// Applies one observation (`hit` or miss) at time `stamp_s` to a cell, unless the cell was
-    /// already updated by the current scan. Returns whether the state changed, and whether it
-    /// changed into or out of occupied.
-    fn observe(&mut self, c: CellIndex, hit: bool, stamp_s: f64) -> (bool, bool) {
+    /// Applies one observation (`hit` or miss; `open`: a miss well clear of the ray's surface)
+    /// at time `stamp_s` to a cell, unless the cell was already updated by the current scan.
+    /// Returns whether the state changed, and whether it changed into or out of occupied.
+    fn observe(&mut self, c: CellIndex, hit: bool, open: bool, stamp_s: f64) -> (bool, bool) {
         let epoch = *self.epoch_s.get_or_insert(stamp_s);
         let t = (stamp_s - epoch) as f32;
         let (k, i) = split(c);
@@ -397,6 +409,7 @@ impl DynamicGrid {
         cell.log_odds = l as f32;
         cell.t_last = t.max(0.0);
         cell.scan_id = scan_id;
+        cell.open = !hit && (open || cell.open);
         let after = state_of(cell.log_odds);
         if after == before {
             cell.streak = cell.streak.saturating_add(1);
@@ -417,7 +430,8 @@ impl DynamicGrid {
     /// ray (Bresenham), a hit at each real return's endpoint; each cell at most once per scan,
     /// a hit beating a miss. A ray does not clear cells within one cell of the surface it hit
     /// (the line through its neighbours' endpoints), so walls seen at grazing angles are not
-    /// eroded. `clear_ranges_m` (per beam) gives "no return" beams a free-space range (§6).
+    /// eroded; a miss farther than `open_band_m` from that surface is also marked open
+    /// (`is_open`). `clear_ranges_m` (per beam) gives "no return" beams a free-space range (§6).
     /// Returns the number of cells whose state changed.
     pub fn insert_scan(
         &mut self,
@@ -457,11 +471,12 @@ impl DynamicGrid {
         let (mut changed, mut flips) = (0, 0);
         for ray in &rays {
             if ray.hit {
-                let (state_changed, flipped) = self.observe(ray.end, true, stamp_s);
+                let (state_changed, flipped) = self.observe(ray.end, true, false, stamp_s);
                 changed += usize::from(state_changed);
                 flips += usize::from(flipped);
             }
         }
+        let band = self.config.open_band_m;
         let mut cells = Vec::new();
         for ray in &rays {
             cells.clear();
@@ -471,14 +486,10 @@ impl DynamicGrid {
                 if ray.hit && j + 1 == n {
                     continue;
                 }
-                if let Some(t) = ray.tangent {
-                    let (x, y) = self.cell_centre(c);
-                    let (dx, dy) = (x - ray.end_m.0, y - ray.end_m.1);
-                    if (dx * t.1 - dy * t.0).abs() < res && dx.hypot(dy) < SURFACE_GUARD_M {
-                        continue;
-                    }
-                }
-                let (state_changed, flipped) = self.observe(c, false, stamp_s);
+                let Some(open) = ray.miss(self.cell_centre(c), res, band) else {
+                    continue;
+                };
+                let (state_changed, flipped) = self.observe(c, false, open, stamp_s);
                 changed += usize::from(state_changed);
                 flips += usize::from(flipped);
             }
@@ -500,6 +511,30 @@ struct Ray {
     hit: bool,
     /// Unit direction of the surface at the endpoint, from the neighbouring beams' endpoints.
     tangent: Option<(f64, f64)>,
+}
+
+impl Ray {
+    /// How the ray passing the cell centred at `centre` counts: `None` when the cell lies on
+    /// the surface the ray hit (within `res` of the line through the neighbours' endpoints,
+    /// at most [`SURFACE_GUARD_M`] back), so it is not cleared; else a miss, open when the
+    /// cell lies at least `band` from that surface or the ray hit nothing.
+    fn miss(&self, centre: (f64, f64), res: f64, band: f64) -> Option<bool> {
+        if !self.hit {
+            return Some(true);
+        }
+        let (dx, dy) = (centre.0 - self.end_m.0, centre.1 - self.end_m.1);
+        let back = dx.hypot(dy);
+        if back >= SURFACE_GUARD_M {
+            return Some(true);
+        }
+        match self.tangent {
+            Some(t) => {
+                let off = (dx * t.1 - dy * t.0).abs();
+                (off >= res).then_some(off >= band)
+            }
+            None => Some(back >= band),
+        }
+    }
 }
 
 /// Estimates the surface direction at each hit from the hits of the adjacent beams that lie
@@ -728,6 +763,48 @@ mod tests {
             .count();
         assert_eq!(eroded, 0, "wall cells not occupied");
         assert_eq!(g.state(g.cell_of(6.0, 0.9)), CellState::Free);
+    }
+
+    #[test]
+    fn a_wall_seen_a_few_centimetres_off_is_cleared_but_not_open_and_a_removed_box_is_open() {
+        use crate::slam::synthetic_room::scan_room;
+        // A corridor ending at x = 12 m with a box at x = 9 m, mapped from x = 6 m; then, box
+        // gone, scanned from x = 0 through a pose 8 cm off across the corridor (drift a loop
+        // closure takes out later): the left wall lands a cell and a half beyond its row.
+        let walls = |dy: f64| {
+            vec![
+                ([-5.0, 1.02 + dy], [12.0, 1.02 + dy]),
+                ([-5.0, -1.02], [12.0, -1.02]),
+                ([12.0, -1.02], [12.0, 1.02 + dy]),
+            ]
+        };
+        let mut with_box = walls(0.0);
+        with_box.push(([9.0, -0.3], [9.0, 0.3]));
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        let p = Pose2::new(6.0, 0.0, 0.0);
+        for k in 0..5 {
+            let scan = scan_room(&with_box, &p, 541, 270f64.to_radians(), 20.0, 0.01, k);
+            g.insert_scan(&p, &scan, None, k as f64);
+        }
+        let wall_row: Vec<CellIndex> = (0..40)
+            .map(|i| g.cell_of(5.0 + 0.05 * f64::from(i), 1.02))
+            .collect();
+        let box_cell = g.cell_of(8.99, 0.0);
+        assert!(wall_row.iter().all(|&c| g.state(c) == CellState::Occupied));
+        assert_eq!(g.state(box_cell), CellState::Occupied);
+        let p = Pose2::new(0.0, 0.0, 0.0);
+        for k in 5..30 {
+            let scan = scan_room(&walls(0.08), &p, 541, 270f64.to_radians(), 20.0, 0.01, k);
+            g.insert_scan(&p, &scan, None, k as f64);
+        }
+        let cleared = wall_row
+            .iter()
+            .filter(|&&c| g.state(c) == CellState::Free)
+            .count();
+        assert!(cleared > 20, "only {cleared} of the old wall row cleared");
+        assert!(wall_row.iter().all(|&c| !g.is_open(c)));
+        assert_eq!(g.state(box_cell), CellState::Free);
+        assert!(g.is_open(box_cell));
     }
 
     #[test]
