@@ -34,6 +34,8 @@ pub struct ChangeTracker {
     reference: HashMap<CellIndex, CellState>,
     changed: HashMap<CellIndex, ChangeKind>,
     reported: Vec<ChangeRegion>,
+    /// Regions found on every pass since the stamp beside them, not yet reported.
+    pending: Vec<(ChangeRegion, f64)>,
 }
 
 /// The change a cell went through from `was` to `now`, if it is one §8 counts.
@@ -95,13 +97,20 @@ impl ChangeTracker {
         &self.reported
     }
 
-    /// Groups the changed cells into regions and returns the ones not reported before (each
-    /// with a new id). A region close to a reported one of the same kind updates it instead.
-    /// A removed cell with an occupied cell now within the margin, or an appeared cell with
+    /// Groups the changed cells into regions and returns the ones not reported before, each
+    /// with a new id, once every pass over the `confirm_s` seconds up to `stamp_s` has found
+    /// them: a wall the map drew a few centimetres off shows up as removed until a loop
+    /// closure re-renders the map, where a moved object stays. A region close to a reported
+    /// one of the same kind updates it instead. A removed cell with an occupied cell now within the margin, or an appeared cell with
     /// one occupied in the reference within it, is left out: a wall seen a cell off, or
     /// thinned at a grazing angle, flips cells there, and nothing was moved. So is a removed
     /// cell no ray has passed well clear of its surface since its last hit (`is_open`).
-    pub fn detect(&mut self, grid: &DynamicGrid, config: &ChangeConfig) -> Vec<ChangeRegion> {
+    pub fn detect(
+        &mut self,
+        grid: &DynamicGrid,
+        config: &ChangeConfig,
+        stamp_s: f64,
+    ) -> Vec<ChangeRegion> {
         let m = config.structure_margin_cells;
         let near = |(x, y): CellIndex, occupied: &dyn Fn(CellIndex) -> bool| {
             (-m..=m).any(|dy| (-m..=m).any(|dx| occupied((x + dx, y + dy))))
@@ -126,13 +135,29 @@ impl ChangeTracker {
             config.sparse_link_m,
             config.sparse_min_parts,
         ));
+        let same = |q: &ChangeRegion, r: &ChangeRegion| {
+            q.kind == r.kind
+                && (q.centroid_x_m - r.centroid_x_m).hypot(q.centroid_y_m - r.centroid_y_m)
+                    <= config.same_change_radius_m
+        };
         let mut fresh = Vec::new();
+        let mut pending: Vec<(ChangeRegion, f64)> = Vec::new();
         for r in found {
-            let near = self.reported.iter_mut().find(|q| {
-                q.kind == r.kind
-                    && (q.centroid_x_m - r.centroid_x_m).hypot(q.centroid_y_m - r.centroid_y_m)
-                        <= config.same_change_radius_m
-            });
+            if !self.reported.iter().any(|q| same(q, &r)) {
+                let since = self
+                    .pending
+                    .iter()
+                    .filter(|(q, _)| same(q, &r))
+                    .map(|&(_, t)| t)
+                    .fold(stamp_s, f64::min);
+                if stamp_s - since < config.confirm_s {
+                    if !pending.iter().any(|(q, _)| same(q, &r)) {
+                        pending.push((r, since));
+                    }
+                    continue;
+                }
+            }
+            let near = self.reported.iter_mut().find(|q| same(q, &r));
             match near {
                 Some(q) if r.cells > q.cells => {
                     *q = ChangeRegion { id: q.id, ..r };
@@ -148,6 +173,7 @@ impl ChangeTracker {
                 }
             }
         }
+        self.pending = pending;
         fresh
     }
 }
@@ -285,7 +311,7 @@ mod tests {
                 t += 1.0;
                 let settled = grid.take_settled();
                 tracker.observe(&grid, &settled);
-                let found = tracker.detect(&grid, config);
+                let found = tracker.detect(&grid, config, t);
                 if lap == 0 { &mut laps.0 } else { &mut laps.1 }.extend(found);
             }
         }
@@ -305,6 +331,58 @@ mod tests {
         );
     }
 
+    /// A room with a box seen from one pose for 10 s, then without it for `gone_s` seconds,
+    /// then with it again for 20 s; returns every change detected.
+    fn box_gone_for(gone_s: u32, config: &ChangeConfig) -> Vec<ChangeRegion> {
+        let room = square(4.0, 3.0, 3.0);
+        let mut with_box = room.clone();
+        with_box.extend(square(4.0, 3.0, 0.3));
+        let mut grid = DynamicGrid::new(GridConfig::default(), true);
+        grid.record_settled();
+        let mut tracker = ChangeTracker::default();
+        let p = Pose2::new(2.0, 3.0, 0.0);
+        let mut found = Vec::new();
+        for k in 0..30 + gone_s {
+            let world = if (10..10 + gone_s).contains(&k) {
+                &room
+            } else {
+                &with_box
+            };
+            let t = f64::from(k);
+            let scan = scan_room(
+                world,
+                &p,
+                361,
+                270f64.to_radians(),
+                20.0,
+                0.01,
+                u64::from(k),
+            );
+            grid.insert_scan(&p, &scan, None, t);
+            let settled = grid.take_settled();
+            tracker.observe(&grid, &settled);
+            found.extend(tracker.detect(&grid, config, t));
+        }
+        found
+    }
+
+    #[test]
+    fn a_change_is_reported_only_once_it_has_lasted_confirm_s() {
+        let at_once = ChangeConfig {
+            confirm_s: 0.0,
+            ..ChangeConfig::default()
+        };
+        let patient = ChangeConfig {
+            confirm_s: 30.0,
+            ..ChangeConfig::default()
+        };
+        let brief = box_gone_for(20, &at_once);
+        assert_eq!(brief.len(), 1, "{brief:?}");
+        assert_eq!(brief[0].kind, ChangeKind::Removed);
+        assert!(box_gone_for(20, &patient).is_empty());
+        assert_eq!(box_gone_for(60, &patient).len(), 1);
+    }
+
     #[test]
     fn rebasing_accepts_the_current_map_and_keeps_what_was_reported() {
         let room = square(4.0, 3.0, 3.0);
@@ -321,7 +399,11 @@ mod tests {
         assert!(tracker.reported().is_empty());
         let settled = grid.take_settled();
         tracker.observe(&grid, &settled);
-        assert!(tracker.detect(&grid, &ChangeConfig::default()).is_empty());
+        assert!(
+            tracker
+                .detect(&grid, &ChangeConfig::default(), 5.0)
+                .is_empty()
+        );
     }
 
     #[test]

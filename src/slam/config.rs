@@ -257,6 +257,9 @@ pub struct ChangeConfig {
     pub structure_margin_cells: i32,
     /// A region this close to a reported one of the same kind is the same change.
     pub same_change_radius_m: f64,
+    /// A region is reported once every detection pass over this many seconds has found it
+    /// (0: at once).
+    pub confirm_s: f64,
     /// Regions under `min_cells` whose centres lie this close together, chained, form one
     /// object (a table's four legs are 1–3 cells each, 0.7–1.1 m apart).
     pub sparse_link_m: f64,
@@ -271,6 +274,7 @@ impl Default for ChangeConfig {
             gap_cells: 2,
             structure_margin_cells: 2,
             same_change_radius_m: 0.5,
+            confirm_s: 10.0,
             sparse_link_m: 1.2,
             sparse_min_parts: 3,
         }
@@ -522,6 +526,12 @@ impl SessionConfig {
             return Err(bad("changes.structure_margin_cells", "must lie in 0..=10"));
         }
         positive("changes.same_change_radius_m", c.same_change_radius_m)?;
+        if !(c.confirm_s.is_finite() && c.confirm_s >= 0.0) {
+            return Err(bad(
+                "changes.confirm_s",
+                "must be a finite time of at least 0",
+            ));
+        }
         positive("changes.sparse_link_m", c.sparse_link_m)?;
         if c.sparse_min_parts < 2 {
             return Err(bad("changes.sparse_min_parts", "must be at least 2"));

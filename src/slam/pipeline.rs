@@ -1246,7 +1246,7 @@ impl Session {
         if keyframe_added || self.frames % 10 == 0 {
             events.extend(
                 self.changes
-                    .detect(&self.grid, &self.config.changes)
+                    .detect(&self.grid, &self.config.changes, stamp)
                     .into_iter()
                     .map(|r| Event::ChangeDetected {
                         stamp,
