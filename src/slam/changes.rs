@@ -290,15 +290,26 @@ mod tests {
         vec![(a, b), (b, c), (c, d), (d, a)]
     }
 
-    /// Drives twice around the 8 m × 6 m room scanning it, the box at (4, 3) present on the
-    /// first lap only, and returns the changes detected on each lap.
-    fn two_laps(config: &ChangeConfig) -> (Vec<ChangeRegion>, Vec<ChangeRegion>) {
+    /// The 8 m × 6 m room, and the same room with a 0.6 m box at (4, 3).
+    fn room_and_box() -> (Vec<Segment>, Vec<Segment>) {
         let room = square(4.0, 3.0, 3.0);
         let mut with_box = room.clone();
         with_box.extend(square(4.0, 3.0, 0.3));
+        (room, with_box)
+    }
+
+    /// An empty grid that records settled cells, and a tracker with no reference yet.
+    fn empty_map() -> (DynamicGrid, ChangeTracker) {
         let mut grid = DynamicGrid::new(GridConfig::default(), true);
         grid.record_settled();
-        let mut tracker = ChangeTracker::default();
+        (grid, ChangeTracker::default())
+    }
+
+    /// Drives twice around the room scanning it, the box present on the first lap only, and
+    /// returns the changes detected on each lap.
+    fn two_laps(config: &ChangeConfig) -> (Vec<ChangeRegion>, Vec<ChangeRegion>) {
+        let (room, with_box) = room_and_box();
+        let (mut grid, mut tracker) = empty_map();
         let mut laps = (Vec::new(), Vec::new());
         let mut t = 0.0;
         for lap in 0..2 {
@@ -334,12 +345,8 @@ mod tests {
     /// A room with a box seen from one pose for 10 s, then without it for `gone_s` seconds,
     /// then with it again for 20 s; returns every change detected.
     fn box_gone_for(gone_s: u32, config: &ChangeConfig) -> Vec<ChangeRegion> {
-        let room = square(4.0, 3.0, 3.0);
-        let mut with_box = room.clone();
-        with_box.extend(square(4.0, 3.0, 0.3));
-        let mut grid = DynamicGrid::new(GridConfig::default(), true);
-        grid.record_settled();
-        let mut tracker = ChangeTracker::default();
+        let (room, with_box) = room_and_box();
+        let (mut grid, mut tracker) = empty_map();
         let p = Pose2::new(2.0, 3.0, 0.0);
         let mut found = Vec::new();
         for k in 0..30 + gone_s {
@@ -385,10 +392,8 @@ mod tests {
 
     #[test]
     fn rebasing_accepts_the_current_map_and_keeps_what_was_reported() {
-        let room = square(4.0, 3.0, 3.0);
-        let mut grid = DynamicGrid::new(GridConfig::default(), true);
-        grid.record_settled();
-        let mut tracker = ChangeTracker::default();
+        let (room, _) = room_and_box();
+        let (mut grid, mut tracker) = empty_map();
         let p = Pose2::new(4.0, 3.0, 0.0);
         for k in 0..5 {
             let scan = scan_room(&room, &p, 361, 270f64.to_radians(), 20.0, 0.0, k);
