@@ -461,12 +461,7 @@ impl SessionConfig {
             ));
         }
         positive("grid.max_insert_range_m", g.max_insert_range_m)?;
-        if !(g.open_band_m.is_finite() && g.open_band_m >= 0.0) {
-            return Err(bad(
-                "grid.open_band_m",
-                "must be a finite distance of at least 0",
-            ));
-        }
+        non_negative("grid.open_band_m", g.open_band_m)?;
         let m = &self.mcl;
         if m.particles == 0 || m.particles > 100_000 {
             return Err(bad("mcl.particles", "must lie in 1..=100000"));
@@ -526,12 +521,7 @@ impl SessionConfig {
             return Err(bad("changes.structure_margin_cells", "must lie in 0..=10"));
         }
         positive("changes.same_change_radius_m", c.same_change_radius_m)?;
-        if !(c.confirm_s.is_finite() && c.confirm_s >= 0.0) {
-            return Err(bad(
-                "changes.confirm_s",
-                "must be a finite time of at least 0",
-            ));
-        }
+        non_negative("changes.confirm_s", c.confirm_s)?;
         positive("changes.sparse_link_m", c.sparse_link_m)?;
         if c.sparse_min_parts < 2 {
             return Err(bad("changes.sparse_min_parts", "must be at least 2"));
@@ -615,6 +605,12 @@ mod tests {
         let mut c = SessionConfig::default();
         c.grid.resolution_m = f64::NAN;
         assert_eq!(c.validate().unwrap_err().field, "grid.resolution_m");
+        let mut c = SessionConfig::default();
+        c.grid.open_band_m = f64::INFINITY;
+        assert_eq!(c.validate().unwrap_err().field, "grid.open_band_m");
+        let mut c = SessionConfig::default();
+        c.changes.confirm_s = -1.0;
+        assert_eq!(c.validate().unwrap_err().field, "changes.confirm_s");
     }
 
     #[test]
