@@ -738,25 +738,37 @@ mod tests {
         assert_eq!(n, 11);
     }
 
+    /// Inserts 541-beam, 270°, 1 cm-noise scans of `segs` from `p`, one per second of `stamps`
+    /// (each seeded by its stamp).
+    fn scan_segments(
+        g: &mut DynamicGrid,
+        segs: &[crate::slam::synthetic_room::Segment],
+        p: &Pose2,
+        stamps: std::ops::Range<u64>,
+    ) {
+        for k in stamps {
+            let scan = crate::slam::synthetic_room::scan_room(
+                segs,
+                p,
+                541,
+                270f64.to_radians(),
+                20.0,
+                0.01,
+                k,
+            );
+            g.insert_scan(p, &scan, None, k as f64);
+        }
+    }
+
     #[test]
     fn grazing_rays_do_not_erode_a_wall() {
-        use crate::slam::synthetic_room::scan_room;
         // A corridor wall along y = 1.02 m, mapped from close by at x = 6 m, then scanned from
         // 6 m back: there beams meet it at a few degrees, their endpoints ~0.5 m apart, and
         // each passes through the wall cells just before its end.
         let wall = vec![([-5.0, 1.02], [40.0, 1.02]), ([-5.0, -1.02], [40.0, -1.02])];
         let mut g = DynamicGrid::new(GridConfig::default(), true);
-        let scan_from = |g: &mut DynamicGrid, x: f64, t: f64| {
-            let p = Pose2::new(x, 0.0, 0.0);
-            let scan = scan_room(&wall, &p, 541, 270f64.to_radians(), 20.0, 0.01, t as u64);
-            g.insert_scan(&p, &scan, None, t);
-        };
-        for k in 0..5 {
-            scan_from(&mut g, 6.0, f64::from(k));
-        }
-        for k in 5..25 {
-            scan_from(&mut g, 0.0, f64::from(k));
-        }
+        scan_segments(&mut g, &wall, &Pose2::new(6.0, 0.0, 0.0), 0..5);
+        scan_segments(&mut g, &wall, &Pose2::new(0.0, 0.0, 0.0), 5..25);
         let eroded = (0..40)
             .map(|i| g.cell_of(5.0 + 0.05 * f64::from(i), 1.02))
             .filter(|&c| g.state(c) != CellState::Occupied)
@@ -767,7 +779,6 @@ mod tests {
 
     #[test]
     fn a_wall_seen_a_few_centimetres_off_is_cleared_but_not_open_and_a_removed_box_is_open() {
-        use crate::slam::synthetic_room::scan_room;
         // A corridor ending at x = 12 m with a box at x = 9 m, mapped from x = 6 m; then, box
         // gone, scanned from x = 0 through a pose 8 cm off across the corridor (drift a loop
         // closure takes out later): the left wall lands a cell and a half beyond its row.
@@ -781,22 +792,14 @@ mod tests {
         let mut with_box = walls(0.0);
         with_box.push(([9.0, -0.3], [9.0, 0.3]));
         let mut g = DynamicGrid::new(GridConfig::default(), true);
-        let p = Pose2::new(6.0, 0.0, 0.0);
-        for k in 0..5 {
-            let scan = scan_room(&with_box, &p, 541, 270f64.to_radians(), 20.0, 0.01, k);
-            g.insert_scan(&p, &scan, None, k as f64);
-        }
+        scan_segments(&mut g, &with_box, &Pose2::new(6.0, 0.0, 0.0), 0..5);
         let wall_row: Vec<CellIndex> = (0..40)
             .map(|i| g.cell_of(5.0 + 0.05 * f64::from(i), 1.02))
             .collect();
         let box_cell = g.cell_of(8.99, 0.0);
         assert!(wall_row.iter().all(|&c| g.state(c) == CellState::Occupied));
         assert_eq!(g.state(box_cell), CellState::Occupied);
-        let p = Pose2::new(0.0, 0.0, 0.0);
-        for k in 5..30 {
-            let scan = scan_room(&walls(0.08), &p, 541, 270f64.to_radians(), 20.0, 0.01, k);
-            g.insert_scan(&p, &scan, None, k as f64);
-        }
+        scan_segments(&mut g, &walls(0.08), &Pose2::new(0.0, 0.0, 0.0), 5..30);
         let cleared = wall_row
             .iter()
             .filter(|&&c| g.state(c) == CellState::Free)
