@@ -62,6 +62,16 @@ impl ChangeTracker {
         });
     }
 
+    /// Forgets every cell's reference and change, before the map is replayed from its keyframes
+    /// at corrected poses and [`ChangeTracker::observe`] builds them again: each cell's reference
+    /// is again the state it first settled to, so a change seen before the replay stays one and
+    /// a wall the old poses drew a few centimetres off is not one. Reported and pending changes
+    /// stay.
+    pub fn forget_cells(&mut self) {
+        self.reference.clear();
+        self.changed.clear();
+    }
+
     /// Folds in cells that just settled: a cell new to the reference joins it with its state;
     /// a known one is marked changed when it settled away from its reference state, and
     /// unmarked when it settled back.
@@ -388,6 +398,71 @@ mod tests {
         assert_eq!(brief[0].kind, ChangeKind::Removed);
         assert!(box_gone_for(20, &patient).is_empty());
         assert_eq!(box_gone_for(60, &patient).len(), 1);
+    }
+
+    /// Two laps as in [`two_laps`], with the map replayed from every scan so far six scans into
+    /// the second (the removal seen, not yet confirmed), as a loop closure re-renders it: by
+    /// forgetting the cells and observing them again as they settle (`replay`), or by taking
+    /// the replayed map as the reference. Returns the changes of the second lap.
+    fn second_lap_after_a_rerender(replay: bool) -> Vec<ChangeRegion> {
+        let (room, with_box) = room_and_box();
+        let (mut grid, mut tracker) = empty_map();
+        let config = ChangeConfig::default();
+        let mut scans = Vec::new();
+        let mut found = Vec::new();
+        for k in 0..120u32 {
+            let world = if k < 60 { &with_box } else { &room };
+            let a = std::f64::consts::TAU * f64::from(k % 60) / 60.0;
+            let p = Pose2::new(4.0 + 2.0 * a.cos(), 3.0 + 1.8 * a.sin(), a + 1.57);
+            let t = f64::from(k);
+            let scan = scan_room(
+                world,
+                &p,
+                361,
+                270f64.to_radians(),
+                20.0,
+                0.01,
+                u64::from(k),
+            );
+            grid.insert_scan(&p, &scan, None, t);
+            scans.push((p, scan, t));
+            let settled = grid.take_settled();
+            tracker.observe(&grid, &settled);
+            if k == 66 {
+                grid.clear();
+                if replay {
+                    tracker.forget_cells();
+                }
+                for (p, scan, t) in &scans {
+                    grid.insert_scan(p, scan, None, *t);
+                    let settled = grid.take_settled();
+                    if replay {
+                        tracker.observe(&grid, &settled);
+                    }
+                }
+                if !replay {
+                    tracker.rebase(&mut grid);
+                }
+            }
+            let fresh = tracker.detect(&grid, &config, t + 1.0);
+            assert!(k >= 60 || fresh.is_empty(), "{fresh:?}");
+            found.extend(fresh);
+        }
+        found
+    }
+
+    #[test]
+    fn a_change_seen_before_the_map_is_replayed_is_still_reported_after_it() {
+        let replayed = second_lap_after_a_rerender(true);
+        assert_eq!(replayed.len(), 1, "{replayed:?}");
+        let r = &replayed[0];
+        assert_eq!(r.kind, ChangeKind::Removed);
+        assert!(
+            (r.centroid_x_m - 4.0).hypot(r.centroid_y_m - 3.0) < 0.3,
+            "{r:?}"
+        );
+        let rebased = second_lap_after_a_rerender(false);
+        assert!(rebased.is_empty(), "{rebased:?}");
     }
 
     #[test]

@@ -42,10 +42,16 @@ pub fn to_occupancy_map(grid: &DynamicGrid) -> OccupancyMap {
 }
 
 /// Clears the grid and inserts every keyframe's scan at its current pose, in order, with the
-/// keyframe stamps (so dynamic cells keep their timing).
-pub fn render_keyframes(grid: &mut DynamicGrid, keyframes: &[Keyframe]) {
+/// keyframe stamps (so dynamic cells keep their timing); `after_each` sees the grid after each
+/// keyframe (change detection folds in the cells that settled).
+pub fn render_keyframes(
+    grid: &mut DynamicGrid,
+    keyframes: &[Keyframe],
+    mut after_each: impl FnMut(&mut DynamicGrid),
+) {
     grid.clear();
     for k in keyframes {
         grid.insert_scan(&k.sensor_pose(), &k.scan, None, k.stamp);
+        after_each(grid);
     }
 }

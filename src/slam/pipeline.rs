@@ -243,6 +243,9 @@ pub struct Session {
     /// Places a narrow view has found on the last frames: it relocalises only once they agree.
     narrow_finds: PlaceTrack,
     keyframes: Vec<Keyframe>,
+    /// Each keyframe's pose when its scan last went into the grid: the map is re-rendered once
+    /// loop closures have moved one 5 cm from it, in one step or in many small ones.
+    drawn_at: Vec<Pose2>,
     trajectory: AnchoredTrajectory,
     events: Vec<Event>,
     references: Vec<StoredReference>,
@@ -335,6 +338,7 @@ impl Session {
             fruitless_doubt: None,
             narrow_finds: PlaceTrack::default(),
             keyframes: Vec::new(),
+            drawn_at: Vec::new(),
             trajectory: AnchoredTrajectory::default(),
             events: Vec::new(),
             references: Vec::new(),
@@ -421,12 +425,6 @@ impl Session {
     /// The engine's dynamic grid (read only).
     pub fn grid(&self) -> &DynamicGrid {
         &self.grid
-    }
-
-    /// Makes the current cell states the reference for change detection (§8); changes
-    /// reported so far stay reported.
-    pub fn take_reference_snapshot(&mut self) {
-        self.changes.rebase(&mut self.grid);
     }
 
     /// Every change detected so far (map regions that were removed or appeared).
@@ -786,7 +784,7 @@ impl Session {
                 ..k.clone()
             })
             .collect();
-        render_keyframes(&mut self.grid, &keyframes);
+        render_keyframes(&mut self.grid, &keyframes, |_| ());
         self.changes.rebase(&mut self.grid);
         let mut closer = LoopCloser::new();
         for i in 0..n_ref {
@@ -824,6 +822,7 @@ impl Session {
         self.trajectory.rebase(n_ref, &transform);
         self.place_index = PlaceIndex::build(&keyframes);
         self.loop_closer = closer;
+        self.drawn_at = keyframes.iter().map(|k| k.pose).collect();
         self.keyframes = keyframes;
         self.adopted = Some(reference.id.clone());
     }
@@ -839,6 +838,7 @@ impl Session {
             sensor_mount: meas.mount,
             signature,
         });
+        self.drawn_at.push(self.pose);
         let link = self.link_from.filter(|_| id > 0);
         if self.loop_closer.add_keyframe(&self.keyframes, link).is_ok() {
             self.link_from = Some(id);
@@ -848,7 +848,7 @@ impl Session {
 
     /// Looks for a loop for the newest keyframe; on a verified one, adds the loop edge,
     /// optimises the pose graph, moves the estimate with the newest keyframe, and re-renders
-    /// the map if it moved. (Skipping the optimisation for closures within 2 cm of the graph
+    /// the map once a keyframe has moved 5 cm since it was drawn. (Skipping the optimisation for closures within 2 cm of the graph
     /// saved little and cost aces 0.087 → 0.106 m.)
     fn close_loop(&mut self, stamp: f64) -> Option<Event> {
         let c = self.loop_closer.search(
@@ -864,7 +864,7 @@ impl Session {
             to_keyframe: c.to,
         };
         let before = self.keyframes.get(c.to)?.pose;
-        let moved = self.loop_closer.optimise(&mut self.keyframes).ok()?;
+        self.loop_closer.optimise(&mut self.keyframes).ok()?;
         let after = self.keyframes.get(c.to)?.pose;
         let pose = after.compose(&before.between(&self.pose));
         if let Some(f) = self.filter.as_mut() {
@@ -872,7 +872,7 @@ impl Session {
         }
         self.pose = pose;
         self.local_map.invalidate();
-        if moved > 0.05 {
+        if self.map_drift_m() > 0.05 {
             self.rerender_map();
         }
         Some(event)
@@ -1305,10 +1305,25 @@ impl Session {
         })
     }
 
-    /// Re-renders the grid from the keyframes (after their poses moved).
+    /// The farthest any keyframe has moved since its scan last went into the grid, metres.
+    fn map_drift_m(&self) -> f64 {
+        self.keyframes
+            .iter()
+            .zip(&self.drawn_at)
+            .map(|(k, p)| k.pose.distance(p))
+            .fold(0.0, f64::max)
+    }
+
+    /// Re-renders the grid from the keyframes (after their poses moved), and change detection's
+    /// reference with it.
     pub fn rerender_map(&mut self) {
-        render_keyframes(&mut self.grid, &self.keyframes);
-        self.take_reference_snapshot();
+        self.drawn_at = self.keyframes.iter().map(|k| k.pose).collect();
+        self.changes.forget_cells();
+        let changes = &mut self.changes;
+        render_keyframes(&mut self.grid, &self.keyframes, |grid| {
+            let settled = grid.take_settled();
+            changes.observe(grid, &settled);
+        });
         self.field.invalidate();
     }
 }
@@ -1402,6 +1417,30 @@ mod tests {
         assert_eq!(s.trajectory().len(), 40);
         let map = s.occupancy_map();
         assert!(map.cells.iter().any(|&c| c > 65));
+    }
+
+    #[test]
+    fn small_keyframe_moves_add_up_to_a_rerender() {
+        let mut s = Session::new(lidar_config()).unwrap();
+        let mut truth = Pose2::identity();
+        for k in 0..40 {
+            truth = truth.compose(&Pose2::new(0.1, 0.0, 0.02));
+            s.process(frame(f64::from(k) * 0.1, &truth, &truth))
+                .unwrap();
+        }
+        assert!(s.keyframes.len() > 2, "{}", s.keyframes.len());
+        assert_eq!(s.map_drift_m(), 0.0);
+        let nudge = |s: &mut Session| {
+            for k in &mut s.keyframes {
+                k.pose = Pose2::new(k.pose.x + 0.03, k.pose.y, k.pose.theta);
+            }
+        };
+        nudge(&mut s);
+        assert!((s.map_drift_m() - 0.03).abs() < 1e-9);
+        nudge(&mut s);
+        assert!((s.map_drift_m() - 0.06).abs() < 1e-9, "two 3 cm moves");
+        s.rerender_map();
+        assert_eq!(s.map_drift_m(), 0.0);
     }
 
     #[test]
