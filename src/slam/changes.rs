@@ -72,7 +72,9 @@ impl ChangeTracker {
         self.changed.clear();
     }
 
-    /// Folds in cells that just settled: a cell new to the reference joins it with its state;
+    /// Folds in cells that just settled: a cell new to the reference joins it with its state
+    /// (a free one only once a ray has passed it in the open: cleared only beside a surface, as
+    /// a box's face is by rays that graze it from afar, it is no evidence of free space);
     /// a known one is marked changed when it settled away from its reference state, and
     /// unmarked when it settled back.
     pub fn observe(&mut self, grid: &DynamicGrid, settled: &[CellIndex]) {
@@ -82,6 +84,7 @@ impl ChangeTracker {
                 continue;
             }
             match self.reference.get(&c) {
+                None if now == CellState::Free && !grid.is_open(c) => {}
                 None => {
                     self.reference.insert(c, now);
                 }

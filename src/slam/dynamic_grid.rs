@@ -176,7 +176,8 @@ impl DynamicGrid {
     }
 
     /// The cells that settled into their current state since the last call (each cell once
-    /// per settling; empty unless recording).
+    /// per settling, and a settled free cell again when a ray first passes it in the open;
+    /// empty unless recording).
     pub fn take_settled(&mut self) -> Vec<CellIndex> {
         self.settled
             .as_mut()
@@ -409,6 +410,7 @@ impl DynamicGrid {
         cell.log_odds = l as f32;
         cell.t_last = t.max(0.0);
         cell.scan_id = scan_id;
+        let opened = !hit && open && !cell.open;
         cell.open = !hit && (open || cell.open);
         let after = state_of(cell.log_odds);
         if after == before {
@@ -416,7 +418,10 @@ impl DynamicGrid {
         } else {
             cell.streak = 1;
         }
-        if cell.streak == SETTLED_STREAK
+        // A settled free cell a ray now passes in the open settles again: only now does change
+        // detection take it for free space.
+        let reopened = opened && after == CellState::Free && cell.streak > SETTLED_STREAK;
+        if (cell.streak == SETTLED_STREAK || reopened)
             && after != CellState::Unknown
             && let Some(s) = self.settled.as_mut()
         {
@@ -605,6 +610,26 @@ pub fn bresenham(a: CellIndex, b: CellIndex, out: &mut Vec<CellIndex>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_settled_free_cell_settles_again_when_first_passed_in_the_open() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        g.record_settled();
+        let c = (3, 4);
+        let mut miss = |g: &mut DynamicGrid, open: bool, t: f64| {
+            g.scan_counter += 1;
+            g.observe(c, false, open, t);
+            g.take_settled()
+        };
+        let settled_at = (0..10).find(|&k| miss(&mut g, false, f64::from(k)) == vec![c]);
+        assert!(settled_at.is_some(), "settles free beside a surface");
+        assert_eq!(g.state(c), CellState::Free);
+        assert!(!g.is_open(c));
+        assert!(miss(&mut g, false, 10.0).is_empty());
+        assert_eq!(miss(&mut g, true, 11.0), vec![c], "passed in the open");
+        assert!(g.is_open(c));
+        assert!(miss(&mut g, true, 12.0).is_empty());
+    }
 
     #[test]
     fn known_fraction_counts_points_on_observed_cells_or_next_to_walls() {
