@@ -117,7 +117,8 @@ impl ChangeTracker {
     /// one of the same kind updates it instead. A removed cell with an occupied cell now within the margin, or an appeared cell with
     /// one occupied in the reference within it, is left out: a wall seen a cell off, or
     /// thinned at a grazing angle, flips cells there, and nothing was moved. So is a removed
-    /// cell no ray has passed well clear of its surface since its last hit (`is_open`).
+    /// cell no ray has passed well clear of its surface since its last hit (`is_open`), and a
+    /// thin removed stretch of a wall line that still stands past its end (`continues_a_wall`).
     pub fn detect(
         &mut self,
         grid: &DynamicGrid,
@@ -130,6 +131,10 @@ impl ChangeTracker {
         };
         let occupied_now = |c: CellIndex| grid.state(c) == CellState::Occupied;
         let occupied_before = |c: CellIndex| self.reference.get(&c) == Some(&CellState::Occupied);
+        // Occupied now, or in the reference and not seen to change since (a wall out of sight).
+        let standing = |c: CellIndex| {
+            occupied_now(c) || (occupied_before(c) && !self.changed.contains_key(&c))
+        };
         let cells: Vec<(CellIndex, ChangeKind)> = self
             .changed
             .iter()
@@ -139,10 +144,13 @@ impl ChangeTracker {
             })
             .map(|(&c, &k)| (c, k))
             .collect();
-        let (mut found, small): (Vec<_>, Vec<_>) =
-            regions(&cells, grid.resolution_m(), 1, config.gap_cells)
-                .into_iter()
-                .partition(|r| r.cells >= config.min_cells);
+        let (mut found, small): (Vec<_>, Vec<_>) = components(&cells, config.gap_cells)
+            .into_iter()
+            .filter(|(kind, members)| {
+                *kind == ChangeKind::Appeared || !continues_a_wall(members, &standing)
+            })
+            .map(|(kind, members)| region_of(kind, &members, grid.resolution_m()))
+            .partition(|r| r.cells >= config.min_cells);
         found.extend(sparse_objects(
             &small,
             config.sparse_link_m,
@@ -200,6 +208,95 @@ pub fn regions(
     min_cells: usize,
     gap_cells: i32,
 ) -> Vec<ChangeRegion> {
+    components(cells, gap_cells)
+        .into_iter()
+        .filter(|(_, members)| members.len() >= min_cells)
+        .enumerate()
+        .map(|(i, (kind, members))| ChangeRegion {
+            id: i as u64,
+            ..region_of(kind, &members, resolution_m)
+        })
+        .collect()
+}
+
+/// The region of `members` (id 0): their centroid and area.
+fn region_of(kind: ChangeKind, members: &[CellIndex], resolution_m: f64) -> ChangeRegion {
+    let k = members.len() as f64;
+    let sx: f64 = members.iter().map(|c| f64::from(c.0) + 0.5).sum();
+    let sy: f64 = members.iter().map(|c| f64::from(c.1) + 0.5).sum();
+    ChangeRegion {
+        id: 0,
+        kind,
+        centroid_x_m: sx / k * resolution_m,
+        centroid_y_m: sy / k * resolution_m,
+        cells: members.len(),
+        area_m2: k * resolution_m * resolution_m,
+    }
+}
+
+/// Cells a wall must go on for past a removed stretch's end, out of [`WALL_STEPS`] looked at.
+const WALL_STEPS_OCCUPIED: usize = 5;
+/// Steps of one cell looked at past each end of a removed stretch.
+const WALL_STEPS: i32 = 10;
+
+/// Whether removed cells `members` are a stretch of a wall line: at most a cell or two thick,
+/// with the wall they lie on still occupied past one of their ends. Rays grazing into a doorway
+/// clear the wall cells beside its jamb; a moved object's faces stand off the walls.
+fn continues_a_wall(members: &[CellIndex], occupied: &dyn Fn(CellIndex) -> bool) -> bool {
+    let k = members.len() as f64;
+    let mx = members.iter().map(|c| f64::from(c.0)).sum::<f64>() / k;
+    let my = members.iter().map(|c| f64::from(c.1)).sum::<f64>() / k;
+    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
+    for c in members {
+        let (dx, dy) = (f64::from(c.0) - mx, f64::from(c.1) - my);
+        cxx += dx * dx / k;
+        cyy += dy * dy / k;
+        cxy += dx * dy / k;
+    }
+    let half = (cxx - cyy) / 2.0;
+    let minor = (cxx + cyy) / 2.0 - half.hypot(cxy);
+    if minor > 1.0 {
+        return false;
+    }
+    let major = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    // A stretch of a cell or two has no axis of its own: try the grid's four line directions.
+    let axes: Vec<f64> = if members.len() < 4 {
+        (0..4)
+            .map(|i| f64::from(i) * std::f64::consts::FRAC_PI_4)
+            .collect()
+    } else {
+        vec![major]
+    };
+    axes.into_iter().any(|a| {
+        let (ex, ey) = (a.cos(), a.sin());
+        let along: Vec<f64> = members
+            .iter()
+            .map(|c| (f64::from(c.0) - mx) * ex + (f64::from(c.1) - my) * ey)
+            .collect();
+        let lo = along.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = along.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        [(hi, 1.0), (lo, -1.0)].into_iter().any(|(end, dir)| {
+            let on_wall = (1..=WALL_STEPS)
+                .filter(|&step| {
+                    let t = end + dir * f64::from(step);
+                    let (px, py) = (mx + t * ex, my + t * ey);
+                    (-1..=1).any(|side| {
+                        let (qx, qy) = (px - f64::from(side) * ey, py + f64::from(side) * ex);
+                        occupied((qx.round() as i32, qy.round() as i32))
+                    })
+                })
+                .count();
+            on_wall >= WALL_STEPS_OCCUPIED
+        })
+    })
+}
+
+/// Groups changed cells into connected components of one kind, joining cells up to
+/// `gap_cells` apart (1: 8-connected), in the order of their lowest cell.
+fn components(
+    cells: &[(CellIndex, ChangeKind)],
+    gap_cells: i32,
+) -> Vec<(ChangeKind, Vec<CellIndex>)> {
     let by_cell: BTreeMap<CellIndex, ChangeKind> = cells.iter().copied().collect();
     let g = gap_cells.max(1);
     let mut seen: HashSet<CellIndex> = HashSet::new();
@@ -221,19 +318,7 @@ pub fn regions(
                 }
             }
         }
-        if members.len() >= min_cells {
-            let k = members.len() as f64;
-            let sx: f64 = members.iter().map(|c| f64::from(c.0) + 0.5).sum();
-            let sy: f64 = members.iter().map(|c| f64::from(c.1) + 0.5).sum();
-            out.push(ChangeRegion {
-                id: out.len() as u64,
-                kind,
-                centroid_x_m: sx / k * resolution_m,
-                centroid_y_m: sy / k * resolution_m,
-                cells: members.len(),
-                area_m2: k * resolution_m * resolution_m,
-            });
-        }
+        out.push((kind, members));
     }
     out
 }
@@ -486,6 +571,31 @@ mod tests {
             tracker
                 .detect(&grid, &ChangeConfig::default(), 5.0)
                 .is_empty()
+        );
+    }
+
+    #[test]
+    fn a_cleared_stretch_of_a_wall_line_is_not_a_moved_object() {
+        let stretch: Vec<CellIndex> = (10..17).map(|x| (x, 0)).collect();
+        let wall_on = |c: CellIndex| c.1 == 0 && (20..40).contains(&c.0);
+        assert!(
+            continues_a_wall(&stretch, &wall_on),
+            "the wall goes on past it"
+        );
+        assert!(!continues_a_wall(&stretch, &|_| false), "nothing past it");
+        let wall_behind = |c: CellIndex| c.1 == 9;
+        assert!(
+            !continues_a_wall(&stretch, &wall_behind),
+            "a box face off the wall"
+        );
+        let mut box_outline = stretch.clone();
+        box_outline.extend((1..9).flat_map(|y| [(10, y), (16, y)]));
+        assert!(!continues_a_wall(&box_outline, &wall_on), "not thin");
+        assert!(continues_a_wall(&[(16, 0), (17, 0)], &wall_on), "two cells");
+        let wall_up = |c: CellIndex| c.0 == 16 && (4..20).contains(&c.1);
+        assert!(
+            continues_a_wall(&[(16, 0), (16, 1)], &wall_up),
+            "a vertical wall"
         );
     }
 

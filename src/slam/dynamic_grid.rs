@@ -616,7 +616,7 @@ mod tests {
         let mut g = DynamicGrid::new(GridConfig::default(), true);
         g.record_settled();
         let c = (3, 4);
-        let mut miss = |g: &mut DynamicGrid, open: bool, t: f64| {
+        let miss = |g: &mut DynamicGrid, open: bool, t: f64| {
             g.scan_counter += 1;
             g.observe(c, false, open, t);
             g.take_settled()
