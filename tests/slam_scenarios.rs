@@ -176,8 +176,9 @@ fn removed_objects_are_found_as_changes() {
         "dynamic: rate {rate:.1} %, precision {precision:.2}, ATE {:.3}",
         s.ate_rmse_m
     );
-    // Seed 5 gave 95.2 % and 0.62 (lidar, 1 Hz): 20 of 21 found, 12 false, mostly wall lines
-    // where the first pass had mapped the wall a few centimetres off.
-    assert!(rate >= 90.0, "{c:?}");
-    assert!(precision >= 0.55, "{c:?}");
+    // Seed 5 (lidar, 1 Hz) gives 100 % and 1.00: 21 of 21 found, none false. It gave 95.2 % and
+    // 0.62 before wall stretches cleared beside a doorway, and walls the first lap drew off,
+    // stopped counting; the margin is one object missed or two false.
+    assert!(rate >= 95.0, "{c:?}");
+    assert!(precision >= 0.9, "{c:?}");
 }
