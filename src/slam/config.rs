@@ -250,7 +250,8 @@ impl Default for RefineConfig {
 pub struct ChangeConfig {
     /// Cells a region needs before it is reported (12 at 5 cm: 0.6 m of outline).
     pub min_cells: usize,
-    /// Changed cells up to this many cells apart belong to one region.
+    /// Changed cells up to this many cells apart belong to one region (4 at 5 cm: a box's faces
+    /// stay one region where the cells at a corner beside a wall are left out).
     pub gap_cells: i32,
     /// A removed cell this close (in cells) to an occupied one, or an appeared cell this close
     /// to one occupied in the reference, is not a change (a wall seen a cell off).
@@ -271,7 +272,7 @@ impl Default for ChangeConfig {
     fn default() -> Self {
         Self {
             min_cells: 12,
-            gap_cells: 2,
+            gap_cells: 4,
             structure_margin_cells: 2,
             same_change_radius_m: 0.5,
             confirm_s: 10.0,
