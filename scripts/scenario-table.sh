@@ -14,6 +14,19 @@ row() { # name sim-args...
   shift
   local data="$work/$name-data"
   [ -f "$data/events.json" ] || "$bin" sim "$@" --seed "$seed" --rate "$rate" -o "$data" >/dev/null
+  runs "$name" "$data"
+}
+
+sessions() { # each day of the sessions scenario on its own (the demo runs day 2 against day 1)
+  local data="$work/sessions-data"
+  [ -f "$data/session_2/events.json" ] ||
+    "$bin" sim --scenario sessions --seed "$seed" --rate "$rate" -o "$data" >/dev/null
+  runs sessions-day1 "$data/session_1"
+  runs sessions-day2 "$data/session_2"
+}
+
+runs() { # name dataset
+  local name=$1 data=$2
   for sensors in lidar rgbd; do
     for preset in dik baseline-mcl; do
       local out="$work/$name-$sensors-$preset"
@@ -44,3 +57,4 @@ row dynamic --scenario dynamic
 row dynamic-noise5 --scenario dynamic --noise 5
 row illumination-5 --scenario illumination --noise 5
 row illumination-10 --scenario illumination --noise 10
+sessions
