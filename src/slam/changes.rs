@@ -374,6 +374,7 @@ mod tests {
     use super::*;
 
     use crate::geometry::Pose2;
+    use crate::sensors::Scan;
     use crate::slam::config::GridConfig;
     use crate::slam::dynamic_grid::DynamicGrid;
     use crate::slam::synthetic_room::{Segment, scan_room};
@@ -403,6 +404,22 @@ mod tests {
         (grid, ChangeTracker::default())
     }
 
+    /// Scans `world` from `p` at stamp `t` (noise seeded by it) into the grid and lets the
+    /// tracker see the cells that settled; returns the scan.
+    fn scan_into(
+        grid: &mut DynamicGrid,
+        tracker: &mut ChangeTracker,
+        world: &[Segment],
+        p: &Pose2,
+        t: f64,
+    ) -> Scan {
+        let scan = scan_room(world, p, 361, 270f64.to_radians(), 20.0, 0.01, t as u64);
+        grid.insert_scan(p, &scan, None, t);
+        let settled = grid.take_settled();
+        tracker.observe(grid, &settled);
+        scan
+    }
+
     /// Drives twice around the room scanning it, the box present on the first lap only, and
     /// returns the changes detected on each lap.
     fn two_laps(config: &ChangeConfig) -> (Vec<ChangeRegion>, Vec<ChangeRegion>) {
@@ -415,11 +432,8 @@ mod tests {
             for k in 0..60 {
                 let a = std::f64::consts::TAU * f64::from(k) / 60.0;
                 let p = Pose2::new(4.0 + 2.0 * a.cos(), 3.0 + 1.8 * a.sin(), a + 1.57);
-                let scan = scan_room(world, &p, 361, 270f64.to_radians(), 20.0, 0.01, t as u64);
-                grid.insert_scan(&p, &scan, None, t);
+                scan_into(&mut grid, &mut tracker, world, &p, t);
                 t += 1.0;
-                let settled = grid.take_settled();
-                tracker.observe(&grid, &settled);
                 let found = tracker.detect(&grid, config, t);
                 if lap == 0 { &mut laps.0 } else { &mut laps.1 }.extend(found);
             }
@@ -454,18 +468,7 @@ mod tests {
                 &with_box
             };
             let t = f64::from(k);
-            let scan = scan_room(
-                world,
-                &p,
-                361,
-                270f64.to_radians(),
-                20.0,
-                0.01,
-                u64::from(k),
-            );
-            grid.insert_scan(&p, &scan, None, t);
-            let settled = grid.take_settled();
-            tracker.observe(&grid, &settled);
+            scan_into(&mut grid, &mut tracker, world, &p, t);
             found.extend(tracker.detect(&grid, config, t));
         }
         found
@@ -503,19 +506,8 @@ mod tests {
             let a = std::f64::consts::TAU * f64::from(k % 60) / 60.0;
             let p = Pose2::new(4.0 + 2.0 * a.cos(), 3.0 + 1.8 * a.sin(), a + 1.57);
             let t = f64::from(k);
-            let scan = scan_room(
-                world,
-                &p,
-                361,
-                270f64.to_radians(),
-                20.0,
-                0.01,
-                u64::from(k),
-            );
-            grid.insert_scan(&p, &scan, None, t);
+            let scan = scan_into(&mut grid, &mut tracker, world, &p, t);
             scans.push((p, scan, t));
-            let settled = grid.take_settled();
-            tracker.observe(&grid, &settled);
             if k == 66 {
                 grid.clear();
                 if replay {
