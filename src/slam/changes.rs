@@ -114,11 +114,12 @@ impl ChangeTracker {
     /// with a new id, once every pass over the `confirm_s` seconds up to `stamp_s` has found
     /// them: a wall the map drew a few centimetres off shows up as removed until a loop
     /// closure re-renders the map, where a moved object stays. A region close to a reported
-    /// one of the same kind updates it instead. A removed cell with an occupied cell now within the margin, or an appeared cell with
-    /// one occupied in the reference within it, is left out: a wall seen a cell off, or
-    /// thinned at a grazing angle, flips cells there, and nothing was moved. So is a removed
-    /// cell no ray has passed well clear of its surface since its last hit (`is_open`), and a
-    /// thin removed stretch of a wall line that still stands past its end (`continues_a_wall`).
+    /// one of the same kind updates it instead. A removed cell with an occupied cell now
+    /// within the margin, or an appeared cell with one occupied in the reference within it, is
+    /// left out: a wall seen a cell off, or thinned at a grazing angle, flips cells there, and
+    /// nothing was moved. So is a removed cell no ray has passed well clear of its surface
+    /// since its last hit (`is_open`), and a thin removed stretch of a wall line that still
+    /// stands past its end (`continues_a_wall`).
     pub fn detect(
         &mut self,
         grid: &DynamicGrid,

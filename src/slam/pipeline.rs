@@ -848,8 +848,8 @@ impl Session {
 
     /// Looks for a loop for the newest keyframe; on a verified one, adds the loop edge,
     /// optimises the pose graph, moves the estimate with the newest keyframe, and re-renders
-    /// the map once a keyframe has moved 5 cm since it was drawn. (Skipping the optimisation for closures within 2 cm of the graph
-    /// saved little and cost aces 0.087 → 0.106 m.)
+    /// the map once a keyframe has moved 5 cm since it was drawn. (Skipping the optimisation
+    /// for closures within 2 cm of the graph saved little and cost aces 0.087 → 0.106 m.)
     fn close_loop(&mut self, stamp: f64) -> Option<Event> {
         let c = self.loop_closer.search(
             &self.keyframes,
