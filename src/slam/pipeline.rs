@@ -995,11 +995,10 @@ impl Session {
 
         let mut match_score = None;
         let wheel_driven = frame.odometry.is_some() && visual_tracked != Some(true);
-        let refines = self.config.stages.scan_refinement
-            && (!depth || !wheel_driven || self.config.refine.narrow_with_wheels);
-        if refines
+        if self.config.stages.scan_refinement
             && !first
             && !self.kidnapped
+            && (!depth || !wheel_driven || self.config.refine.narrow_with_wheels)
             && let Some(m) = &meas
             && !self.keyframes.is_empty()
         {
@@ -1195,13 +1194,13 @@ impl Session {
             self.probation_left_m = (self.probation_left_m - d.x.hypot(d.y)).max(0.0);
         }
         let suspect = suspect || self.probation_left_m > 0.0;
-        // A collapsed cloud is mapped only where the scan matcher stood behind its estimate: a
-        // narrow view on wheel odometry is not refined (RGB-D static route, seed 1: ATE 0.27 m
-        // mapping on every frame, 0.13 m without).
+        // With the refinement stage on, a collapsed cloud is mapped too, also from a narrow
+        // view on wheels, which is never refined: mapping only its confident frames helped at
+        // 1 Hz and cost more at 10 Hz (RGB-D whole static route, seeds 1-4: 1.14 -> 1.29 m).
         let may_update = !self.kidnapped
             && !suspect
             && odometry_ok
-            && (first || n_eff > particles / 4.0 || refines);
+            && (first || n_eff > particles / 4.0 || self.config.stages.scan_refinement);
         if let Some(m) = &meas
             && may_update
         {
