@@ -421,6 +421,17 @@ mod tests {
         scan
     }
 
+    /// Asserts that `changes` is one removal, within 0.3 m of the box's centre.
+    fn assert_only_the_box_removed(changes: &[ChangeRegion]) {
+        assert_eq!(changes.len(), 1, "{changes:?}");
+        let r = &changes[0];
+        assert_eq!(r.kind, ChangeKind::Removed);
+        assert!(
+            (r.centroid_x_m - 4.0).hypot(r.centroid_y_m - 3.0) < 0.3,
+            "{r:?}"
+        );
+    }
+
     /// Drives twice around the room scanning it, the box present on the first lap only, and
     /// returns the changes detected on each lap.
     fn two_laps(config: &ChangeConfig) -> (Vec<ChangeRegion>, Vec<ChangeRegion>) {
@@ -446,13 +457,7 @@ mod tests {
     fn a_removed_box_is_reported_once_and_the_walls_never() {
         let (first, second) = two_laps(&ChangeConfig::default());
         assert!(first.is_empty(), "{first:?}");
-        assert_eq!(second.len(), 1, "{second:?}");
-        let r = &second[0];
-        assert_eq!(r.kind, ChangeKind::Removed);
-        assert!(
-            (r.centroid_x_m - 4.0).hypot(r.centroid_y_m - 3.0) < 0.3,
-            "{r:?}"
-        );
+        assert_only_the_box_removed(&second);
     }
 
     /// A room with a box seen from one pose for 10 s, then without it for `gone_s` seconds,
@@ -535,13 +540,7 @@ mod tests {
     #[test]
     fn a_change_seen_before_the_map_is_replayed_is_still_reported_after_it() {
         let replayed = second_lap_after_a_rerender(true);
-        assert_eq!(replayed.len(), 1, "{replayed:?}");
-        let r = &replayed[0];
-        assert_eq!(r.kind, ChangeKind::Removed);
-        assert!(
-            (r.centroid_x_m - 4.0).hypot(r.centroid_y_m - 3.0) < 0.3,
-            "{r:?}"
-        );
+        assert_only_the_box_removed(&replayed);
         let rebased = second_lap_after_a_rerender(false);
         assert!(rebased.is_empty(), "{rebased:?}");
     }
