@@ -112,10 +112,10 @@ fn noisy_light_costs_no_accuracy_and_raises_no_false_kidnap() {
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
 }
 
-/// Issue 5's kidnap target: all three carries (one along the same corridor, where the scan fit
-/// stays high) detected within 5 frames and recovered within 30.
-fn assert_every_kidnap_is_handled(sensors: Sensors) {
-    let s = run(ScenarioKind::Kidnap, 4, "dik", sensors);
+/// Issue 5's kidnap target: all three carries of `seed` detected within 5 frames and recovered
+/// within 30.
+fn assert_every_kidnap_is_handled(seed: u64, sensors: Sensors) {
+    let s = run(ScenarioKind::Kidnap, seed, "dik", sensors);
     let k = &s.kidnaps;
     assert_eq!(k.kidnaps, 3);
     assert_eq!(k.detected_in_time, 3, "{k:?}");
@@ -123,14 +123,25 @@ fn assert_every_kidnap_is_handled(sensors: Sensors) {
     assert_eq!(k.false_alarms, 0, "{k:?}");
 }
 
+/// Seed 4: one carry along the same corridor, where the scan fit stays high.
 #[test]
 fn every_kidnap_is_detected_and_recovered_with_lidar_only() {
-    assert_every_kidnap_is_handled(Sensors::Lidar);
+    assert_every_kidnap_is_handled(4, Sensors::Lidar);
 }
 
 #[test]
 fn every_kidnap_is_detected_and_recovered_with_the_camera() {
-    assert_every_kidnap_is_handled(Sensors::LidarAndCamera);
+    assert_every_kidnap_is_handled(4, Sensors::LidarAndCamera);
+}
+
+/// Seed 1: a carry 7.8 m back along the same corridor, where a search of the whole map finds
+/// the right place on one frame and only look-alikes on the next (it was detected 9 frames
+/// late); and seed 6: a carry to the frontier of the map, where most beams end in unmapped
+/// space but see through mapped walls (it was mapped there and detected 23 frames late).
+#[test]
+fn carries_along_a_corridor_and_to_the_maps_frontier_are_detected_in_time() {
+    assert_every_kidnap_is_handled(1, Sensors::Lidar);
+    assert_every_kidnap_is_handled(6, Sensors::Lidar);
 }
 
 /// 120 s of the static route with `sensors` (a depth camera at 10 Hz) must stay within

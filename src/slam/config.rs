@@ -117,6 +117,10 @@ pub struct KidnapConfig {
     /// robot looking into unmapped space (a narrow depth camera turning a corner) fits badly
     /// without being lost.
     pub min_known_fraction: f64,
+    /// A frame mostly outside mapped space is still judged, as a bad fit, when at least this
+    /// fraction of its beams pass through mapped walls: a robot carried to the frontier sees
+    /// through the map, and mapping that frame would hide the kidnap. 0 turns it off.
+    pub see_through_fraction: f64,
     /// K_lost: consecutive frames without odometry that make a kidnap.
     pub lost_frames: usize,
     /// A frame whose scan-to-map match explains less than this of the scan is doubtful, and
@@ -146,6 +150,7 @@ impl Default for KidnapConfig {
             gamma: 0.35,
             bad_frames: 3,
             min_known_fraction: 0.5,
+            see_through_fraction: 0.4,
             lost_frames: 15,
             doubt_score: 0.85,
             elsewhere_margin: 0.15,
@@ -497,6 +502,7 @@ impl SessionConfig {
         probability("kidnap.gamma", k.gamma)?;
         probability("kidnap.doubt_score", k.doubt_score)?;
         probability("kidnap.min_known_fraction", k.min_known_fraction)?;
+        probability("kidnap.see_through_fraction", k.see_through_fraction)?;
         probability("kidnap.elsewhere_margin", k.elsewhere_margin)?;
         probability("kidnap.elsewhere_min_score", k.elsewhere_min_score)?;
         if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {

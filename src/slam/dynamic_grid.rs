@@ -266,6 +266,43 @@ impl DynamicGrid {
         }
     }
 
+    /// Fraction of the beams from `origin` to `ends` that cross an occupied cell more than
+    /// `margin_m` before their end: a scan that sees through mapped walls contradicts the pose,
+    /// however little of it ends in mapped space.
+    pub fn see_through_fraction(
+        &self,
+        origin: (f64, f64),
+        ends: impl Iterator<Item = (f64, f64)>,
+        margin_m: f64,
+    ) -> f64 {
+        let start = self.cell_of(origin.0, origin.1);
+        let mut cells = Vec::new();
+        let (mut through, mut total) = (0usize, 0usize);
+        for (x, y) in ends {
+            total += 1;
+            let (dx, dy) = (x - origin.0, y - origin.1);
+            let len = dx.hypot(dy);
+            if len <= margin_m {
+                continue;
+            }
+            let t = (len - margin_m) / len;
+            cells.clear();
+            bresenham(
+                start,
+                self.cell_of(origin.0 + t * dx, origin.1 + t * dy),
+                &mut cells,
+            );
+            if cells.iter().any(|&c| self.state(c) == CellState::Occupied) {
+                through += 1;
+            }
+        }
+        if total == 0 {
+            0.0
+        } else {
+            through as f64 / total as f64
+        }
+    }
+
     /// Whether a ray passed the cell well clear of the surface it hit since its last hit
     /// (see [`GridConfig::open_band_m`]).
     pub fn is_open(&self, c: CellIndex) -> bool {
@@ -724,6 +761,31 @@ mod tests {
             })
             .collect();
         Scan::new(-0.25, 0.25, 0.05, 0.1, 10.0, &ranges).unwrap()
+    }
+
+    #[test]
+    fn beams_through_a_mapped_wall_see_through_and_beams_ending_at_it_do_not() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        // A wall along x = 2 from y = -1 to 1, a beam every centimetre of it.
+        let inc = 0.005f64;
+        let ranges: Vec<f32> = (0..=185)
+            .map(|i| (2.0 / (-0.46 + inc * f64::from(i)).cos()) as f32)
+            .collect();
+        let scan = Scan::new(-0.46, 0.465, inc, 0.1, 10.0, &ranges).unwrap();
+        for k in 0..3 {
+            g.insert_scan(&Pose2::identity(), &scan, None, f64::from(k));
+        }
+        let origin = (0.0, 0.0);
+        // Ending on the wall, or 0.2 m behind it (a wall drawn a little short): not through.
+        let at_wall = [(2.0, 0.0), (2.2, 0.3), (2.0, -0.5)];
+        assert_eq!(
+            g.see_through_fraction(origin, at_wall.into_iter(), 0.3),
+            0.0
+        );
+        // A metre behind it: through. Past its end and in unmapped space: not.
+        let mixed = [(3.0, 0.0), (3.0, -0.6), (1.0, 3.0), (-2.0, 0.0)];
+        assert_eq!(g.see_through_fraction(origin, mixed.into_iter(), 0.3), 0.5);
+        assert_eq!(g.see_through_fraction(origin, std::iter::empty(), 0.3), 0.0);
     }
 
     #[test]

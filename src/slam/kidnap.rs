@@ -38,9 +38,8 @@ impl PlaceTrack {
             self.0 = None;
             return 0;
         };
-        let count = match self.0 {
-            Some((last_estimate, last_place, n)) => {
-                let predicted = last_place.compose(&last_estimate.between(estimate));
+        let count = match (self.predict(estimate), self.0) {
+            (Some(predicted), Some((_, _, n))) => {
                 let d = predicted.between(place);
                 if d.x.hypot(d.y) <= AGREE_M && d.theta.abs() <= AGREE_RAD {
                     n + 1
@@ -48,7 +47,7 @@ impl PlaceTrack {
                     1
                 }
             }
-            None => 1,
+            _ => 1,
         };
         self.0 = Some((*estimate, *place, count));
         count
@@ -57,6 +56,13 @@ impl PlaceTrack {
     /// Whether a place is being followed.
     pub fn is_active(&self) -> bool {
         self.0.is_some()
+    }
+
+    /// Where the followed place has moved to if it moved as the estimate did since it was found.
+    pub fn predict(&self, estimate: &Pose2) -> Option<Pose2> {
+        self.0.map(|(last_estimate, last_place, _)| {
+            last_place.compose(&last_estimate.between(estimate))
+        })
     }
 }
 
@@ -102,6 +108,11 @@ impl KidnapDetector {
         (count >= config.elsewhere_frames).then_some(KidnapCause::BetterPlaceElsewhere)
     }
 
+    /// The pending place elsewhere, moved as the estimate moved since it was found.
+    pub fn pending_place(&self, estimate: &Pose2) -> Option<Pose2> {
+        self.elsewhere.predict(estimate)
+    }
+
     /// Whether the pose is suspect (a place elsewhere is pending, or mapped space fitted badly),
     /// so the map and the keyframes must not learn from it until the doubt clears or a kidnap
     /// is declared. Only judged frames count: a robot entering unmapped space must map it.
@@ -118,6 +129,7 @@ impl KidnapDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::wrap_angle;
 
     #[test]
     fn a_place_that_moves_with_the_robot_counts_up_and_one_that_jumps_starts_again() {
@@ -129,11 +141,16 @@ mod tests {
             est = est.compose(&step);
             place = place.compose(&step);
         }
+        // Followed by odometry, the place is predicted where it moved with the estimate.
+        let predicted = track.predict(&est).unwrap();
+        assert!(predicted.distance(&place) < 1e-9);
+        assert!((wrap_angle(predicted.theta - place.theta)).abs() < 1e-9);
         // A place 1 m off where the last one would have moved to starts a new run.
         let jumped = place.compose(&Pose2::new(1.0, 0.0, 0.0));
         assert_eq!(track.observe(&est, Some(&jumped)), 1);
         assert_eq!(track.observe(&est, None), 0);
         assert!(!track.is_active());
+        assert!(track.predict(&est).is_none());
     }
 
     #[test]

@@ -213,6 +213,14 @@ const DOUBT_RETRY_M: f64 = 0.25;
 const DOUBT_RETRY_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
 const DOUBT_RETRY_SCORE: f64 = 0.1;
 
+/// A beam sees through a mapped wall only if it crosses one this far before its end: a wall
+/// drawn a few centimetres short of where the beam hits is the same wall.
+const SEE_THROUGH_MARGIN_M: f64 = 0.3;
+
+/// Search window around a pending place elsewhere, followed by odometry to the next frame.
+const FOLLOW_WINDOW_M: f64 = 0.5;
+const FOLLOW_WINDOW_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
 /// One robot run: the engine's whole state.
 pub struct Session {
     config: SessionConfig,
@@ -687,12 +695,54 @@ impl Session {
                 k.pose.distance(&self.pose) > self.loop_closer.drift_allowance_m(j)
             })
         };
-        let r = self.relocalise(meas, signature, Some(&eligible), false)?;
-        let far = r.pose.distance(&self.pose) > self.loop_closer.drift_allowance_m(r.keyframe);
         let k = &self.config.kidnap;
-        let better = r.score >= k.elsewhere_min_score
-            && r.score >= current.unwrap_or(0.0) + k.elsewhere_margin;
-        (far && better).then_some(r)
+        let accept = |r: Relocalisation| {
+            let far = r.pose.distance(&self.pose) > self.loop_closer.drift_allowance_m(r.keyframe);
+            let better = r.score >= k.elsewhere_min_score
+                && r.score >= current.unwrap_or(0.0) + k.elsewhere_margin;
+            (far && better).then_some(r)
+        };
+        // A pending place is followed where it should now be: a search of the whole map may
+        // rank it below look-alikes (a corridor's other doors) on the next frame.
+        let followed = self
+            .kidnap
+            .pending_place(&self.pose)
+            .and_then(|p| self.verify_near(meas, &p, &eligible))
+            .and_then(accept);
+        followed.or_else(|| accept(self.relocalise(meas, signature, Some(&eligible), false)?))
+    }
+
+    /// Verifies the scan at `guess` against the allowed keyframe nearest to it, in a small
+    /// window: a place already found, followed by odometry.
+    fn verify_near(
+        &self,
+        meas: &Measurement,
+        guess: &Pose2,
+        allowed: &dyn Fn(usize) -> bool,
+    ) -> Option<Relocalisation> {
+        let nearest = (0..self.keyframes.len())
+            .filter(|&j| allowed(j))
+            .min_by(|&a, &b| {
+                let d = |j: usize| self.keyframes[j].pose.distance(guess);
+                d(a).total_cmp(&d(b))
+            })?;
+        let query = scan_points(&meas.scan, &meas.mount);
+        let window = SearchWindow::new(FOLLOW_WINDOW_M, FOLLOW_WINDOW_RAD);
+        let m = verify(
+            &self.keyframes,
+            nearest,
+            2,
+            &query,
+            guess,
+            &window,
+            &self.verifier,
+        )?;
+        Some(Relocalisation {
+            reference: None,
+            keyframe: nearest,
+            pose: m.pose,
+            score: m.score,
+        })
     }
 
     /// Whether a search for a place elsewhere at the estimate with fit `current` would repeat
@@ -1106,6 +1156,25 @@ impl Session {
                 let fresh = mean_log_score(field, &beams, &self.pose).exp();
                 judged = judged.map(|s| s.max(fresh));
                 best_score = best_score.map(|s| s.max(fresh));
+            }
+            // A narrow view's few beams are weak evidence (the RGB-D static route, seed 3, read
+            // drift it later recovered from as two kidnaps).
+            let sees_through = |m: &Measurement| {
+                !is_narrow(&m.scan) && {
+                    let o = self.pose.compose(&m.mount);
+                    self.grid.see_through_fraction(
+                        (o.x, o.y),
+                        beams.endpoints_at(&self.pose),
+                        SEE_THROUGH_MARGIN_M,
+                    ) >= self.config.kidnap.see_through_fraction
+                }
+            };
+            if !in_mapped_space
+                && self.config.kidnap.see_through_fraction > 0.0
+                && meas.as_ref().is_some_and(sees_through)
+            {
+                // Scored as no fit at all: the scan sees through mapped walls.
+                judged = Some(0.0);
             }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
             if let Some(m) = &meas
