@@ -200,26 +200,6 @@ impl ChangeTracker {
     }
 }
 
-/// Groups changed cells into regions of one kind, joining cells up to `gap_cells` apart
-/// (1: 8-connected), and keeps those with at least `min_cells` cells. Region ids follow the
-/// order of the lowest cell, so the result is deterministic.
-pub fn regions(
-    cells: &[(CellIndex, ChangeKind)],
-    resolution_m: f64,
-    min_cells: usize,
-    gap_cells: i32,
-) -> Vec<ChangeRegion> {
-    components(cells, gap_cells)
-        .into_iter()
-        .filter(|(_, members)| members.len() >= min_cells)
-        .enumerate()
-        .map(|(i, (kind, members))| ChangeRegion {
-            id: i as u64,
-            ..region_of(kind, &members, resolution_m)
-        })
-        .collect()
-}
-
 /// The region of `members` (id 0): their centroid and area.
 fn region_of(kind: ChangeKind, members: &[CellIndex], resolution_m: f64) -> ChangeRegion {
     let k = members.len() as f64;
@@ -592,7 +572,7 @@ mod tests {
     }
 
     #[test]
-    fn regions_are_eight_connected_and_small_ones_dropped() {
+    fn components_are_eight_connected_and_of_one_kind() {
         let cells = vec![
             ((0, 0), ChangeKind::Removed),
             ((1, 1), ChangeKind::Removed),
@@ -602,12 +582,37 @@ mod tests {
             ((6, 0), ChangeKind::Appeared),
             ((7, 0), ChangeKind::Removed),
         ];
-        let r = regions(&cells, 0.1, 2, 1);
-        assert_eq!(r.len(), 2);
-        assert_eq!(r[0].cells, 3);
-        assert!((r[0].centroid_x_m - 0.15).abs() < 1e-12);
-        assert_eq!(r[1].kind, ChangeKind::Appeared);
-        assert!((r[1].centroid_x_m - 0.6).abs() < 1e-12);
+        let c = components(&cells, 1);
+        let sizes: Vec<(ChangeKind, usize)> = c.iter().map(|(k, m)| (*k, m.len())).collect();
+        assert_eq!(
+            sizes,
+            [
+                (ChangeKind::Removed, 3),
+                (ChangeKind::Appeared, 2),
+                (ChangeKind::Removed, 1),
+                (ChangeKind::Removed, 1),
+            ]
+        );
+        let r = region_of(c[0].0, &c[0].1, 0.1);
+        assert!((r.centroid_x_m - 0.15).abs() < 1e-12);
+        assert!((r.area_m2 - 0.03).abs() < 1e-12);
+        // Two cells apart, they join only with a wider gap.
+        assert_eq!(
+            components(
+                &[((0, 0), ChangeKind::Removed), ((2, 0), ChangeKind::Removed)],
+                1
+            )
+            .len(),
+            2
+        );
+        assert_eq!(
+            components(
+                &[((0, 0), ChangeKind::Removed), ((2, 0), ChangeKind::Removed)],
+                2
+            )
+            .len(),
+            1
+        );
     }
 
     fn part(x: f64, y: f64, kind: ChangeKind) -> ChangeRegion {

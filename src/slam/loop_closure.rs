@@ -381,19 +381,16 @@ impl LoopCloser {
         Ok(())
     }
 
-    /// Optimises the graph and writes the poses back into `keyframes`; returns the largest
-    /// translation any keyframe moved, in metres.
-    pub fn optimise(&mut self, keyframes: &mut [Keyframe]) -> Result<f64, PoseGraphError> {
+    /// Optimises the graph and writes the poses back into `keyframes`.
+    pub fn optimise(&mut self, keyframes: &mut [Keyframe]) -> Result<(), PoseGraphError> {
         for (i, k) in keyframes.iter().enumerate().take(self.len()) {
             self.graph.set_node(i, k.pose)?;
         }
         self.graph.optimize(&OptimizerConfig::default())?;
-        let mut moved: f64 = 0.0;
         for (k, p) in keyframes.iter_mut().zip(self.graph.nodes()) {
-            moved = moved.max(k.pose.distance(p));
             k.pose = *p;
         }
-        Ok(moved)
+        Ok(())
     }
 }
 
@@ -551,8 +548,7 @@ mod tests {
             match_information: None,
         };
         lc.add_closure(&kfs, &c).unwrap();
-        let moved = lc.optimise(&mut kfs).unwrap();
-        assert!(moved > 0.5);
+        lc.optimise(&mut kfs).unwrap();
         assert!(kfs[16].pose.distance(&Pose2::identity()) < 0.1);
         assert_eq!(kfs[0].pose, Pose2::identity());
     }
