@@ -418,7 +418,7 @@ fn local_mask(
     mask = dilate_back(mask, w, h, cfg, bands);
     let mut labels = label_8(&mask, w, h, bands);
     let all = vec![true; labels.count + 1];
-    let ring = ring_labels(&mask, &labels, &all, w, h, RING_GAP_PX, RING_WIDTH_PX);
+    let (ring, _) = ring_labels(&mask, &labels, &all, w, h, RING_GAP_PX, RING_WIDTH_PX);
     let comp = label_sums(raw, &labels.labels, w, h, labels.count, cfg.sat_px, bands);
     let ring_s = label_sums(raw, &ring, w, h, labels.count, cfg.sat_px, bands);
     let keep: Vec<bool> = comp

@@ -299,7 +299,7 @@ pub fn shadow_filter(
         .map(|(k, m)| k > 0 && m.n as usize >= cfg.min_area_px)
         .collect();
     // Step 5: rings by a depth-limited multi-source BFS through non-shadow pixels.
-    let (ring, source) = ring_with_sources(
+    let (ring, source) = ring_labels(
         &mask,
         &labels,
         &kept,
@@ -309,7 +309,7 @@ pub fn shadow_filter(
         cfg.ring_width_px,
     );
     let ring_m = ring_moments(raw, &ring, w, h, labels.count, bands);
-    let lit = lit_ring_counts(raw, &ring, &source, labels.count, w, h, cfg, bands);
+    let lit = lit_ring_counts(raw, &ring, &source, labels.count, w, cfg, bands);
     // Steps 6–7: decisions, then one look-up table per compensated component and channel.
     let mut components = Vec::new();
     let mut luts: Vec<Option<Box<[[u8; 256]; 3]>>> = vec![None; labels.count + 1];
@@ -485,17 +485,16 @@ fn ring_moments(
 /// Per-label count of ring pixels lit like the shadow pixel they were reached from (see
 /// [`lit_like`]): compared with the component's mean, a ring half on the grey wall beside a blue
 /// one and half on the floor beside a brown one looked like the same surface in the light.
-#[allow(clippy::too_many_arguments)]
 fn lit_ring_counts(
     raw: &[u8],
     ring: &[u32],
     source: &[u32],
     count: usize,
     w: usize,
-    h: usize,
     cfg: &ShadowConfig,
     bands: Bands,
 ) -> Vec<u64> {
+    let h = ring.len() / w.max(1);
     let parts = map_bands(h, bands, |rows| {
         let mut lit = vec![0u64; count + 1];
         for p in rows.start * w..rows.end * w {
@@ -546,22 +545,10 @@ fn merge_moments(parts: Vec<Vec<Moments>>, count: usize) -> Vec<Moments> {
 }
 
 /// Ring ownership: non-shadow pixels whose 8-neighbour BFS depth d from a kept component
-/// satisfies gap < d ≤ gap + width, labelled with the component that reached them first.
+/// satisfies gap < d ≤ gap + width, labelled with the component that reached them first; and for
+/// each ring pixel the component pixel its BFS chain started from (the shadow pixel it is the lit
+/// counterpart of).
 pub(super) fn ring_labels(
-    mask: &[u8],
-    labels: &Labels,
-    kept: &[bool],
-    w: usize,
-    h: usize,
-    gap: usize,
-    width: usize,
-) -> Vec<u32> {
-    ring_with_sources(mask, labels, kept, w, h, gap, width).0
-}
-
-/// [`ring_labels`], and for each ring pixel the component pixel its BFS chain started from
-/// (the shadow pixel it is the lit counterpart of).
-fn ring_with_sources(
     mask: &[u8],
     labels: &Labels,
     kept: &[bool],
@@ -794,7 +781,7 @@ mod tests {
         let ring = [0, 0, 1, 1];
         let source = [0, 1, 0, 1];
         let cfg = ShadowConfig::default();
-        let lit = lit_ring_counts(&raw, &ring, &source, 1, 4, 1, &cfg, Bands::SERIAL);
+        let lit = lit_ring_counts(&raw, &ring, &source, 1, 4, &cfg, Bands::SERIAL);
         assert_eq!(lit, [0, 2]);
         let mean = [42, 46, 69];
         assert!(!lit_like(&mean, &raw[9..12], &cfg));
