@@ -186,17 +186,22 @@ impl Moments {
     }
     /// Largest per-channel difference of the mean chromaticity c/(R+G+B) from `other`'s.
     fn chroma_shift(&self, other: &Moments) -> f64 {
-        let chroma = |m: &Moments| {
-            let total = (m.sum[0] + m.sum[1] + m.sum[2]).max(1) as f64;
-            m.sum.map(|s| s as f64 / total)
-        };
-        let (a, b) = (chroma(self), chroma(other));
-        (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)
+        chroma_shift(self.sum, other.sum)
     }
 
     fn mean_intensity(&self) -> f64 {
         (self.sum[0] + self.sum[1] + self.sum[2]) as f64 / (3.0 * self.n as f64)
     }
+}
+
+/// Largest per-channel difference of the chromaticity c/(R+G+B) of channel sums `a` from `b`'s.
+fn chroma_shift(a: [u64; 3], b: [u64; 3]) -> f64 {
+    let chroma = |s: [u64; 3]| {
+        let total = (s[0] + s[1] + s[2]).max(1) as f64;
+        s.map(|x| x as f64 / total)
+    };
+    let (a, b) = (chroma(a), chroma(b));
+    (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)
 }
 
 /// §3 step 7 for one value: μ_ring + gain·(x − μ_k), gain = clamp(σ_ring/σ_k) (1 if σ_k ≈ 0).
@@ -522,12 +527,8 @@ fn lit_ring_counts(
 fn lit_like(shadow: &[u8], px: &[u8], cfg: &ShadowConfig) -> bool {
     let rho = [0, 1, 2].map(|c| f64::from(shadow[c]) / f64::from(px[c]).max(1.0));
     let tol = 1.0 + cfg.max_redder;
-    let chroma = |v: &[u8]| {
-        let sum = v.iter().map(|&x| f64::from(x)).sum::<f64>().max(1.0);
-        [0, 1, 2].map(|c| f64::from(v[c]) / sum)
-    };
-    let (cs, cp) = (chroma(shadow), chroma(px));
-    let shift = (0..3).map(|c| (cs[c] - cp[c]).abs()).fold(0.0, f64::max);
+    let sums = |v: &[u8]| [0, 1, 2].map(|c| u64::from(v[c]));
+    let shift = chroma_shift(sums(shadow), sums(px));
     rho.iter().all(|&r| r < cfg.darker_ratio)
         && shift <= cfg.max_chroma_shift
         && rho[0] <= rho[1] * tol
