@@ -647,25 +647,10 @@ impl Session {
                         .map(|c| (c, SearchWindow::new(1.5, 45f64.to_radians()))),
                 );
             }
-            for (c, window) in tries {
-                if let Some(m) = verify(
-                    keyframes,
-                    c.keyframe,
-                    2,
-                    &query,
-                    &c.guess,
-                    &window,
-                    &self.verifier,
-                ) && (!narrow || m.constraint_ratio() >= NARROW_MIN_CONSTRAINT_RATIO)
-                {
-                    verified.push(Relocalisation {
-                        reference,
-                        keyframe: c.keyframe,
-                        pose: m.pose,
-                        score: m.score,
-                    });
-                }
-            }
+            verified.extend(tries.into_iter().filter_map(|(c, window)| {
+                self.verify_place(keyframes, c.keyframe, &query, narrow, &c.guess, &window)
+                    .map(|r| Relocalisation { reference, ..r })
+            }));
         };
         if let Some(allowed) = own
             && !self.keyframes.is_empty()
@@ -728,18 +713,32 @@ impl Session {
             })?;
         let query = scan_points(&meas.scan, &meas.mount);
         let window = SearchWindow::new(FOLLOW_WINDOW_M, FOLLOW_WINDOW_RAD);
-        let m = verify(
+        self.verify_place(
             &self.keyframes,
             nearest,
-            2,
             &query,
+            is_narrow(&meas.scan),
             guess,
             &window,
-            &self.verifier,
-        )?;
-        Some(Relocalisation {
+        )
+    }
+
+    /// Matches `query` at `guess` against the neighbourhood of keyframe `centre` of `keyframes`
+    /// (as a place of the own map; the caller names a stored one); a narrow view's match must
+    /// also pin the pose across its view ([`NARROW_MIN_CONSTRAINT_RATIO`]).
+    fn verify_place(
+        &self,
+        keyframes: &[Keyframe],
+        centre: usize,
+        query: &[[f64; 2]],
+        narrow: bool,
+        guess: &Pose2,
+        window: &SearchWindow,
+    ) -> Option<Relocalisation> {
+        let m = verify(keyframes, centre, 2, query, guess, window, &self.verifier)?;
+        (!narrow || m.constraint_ratio() >= NARROW_MIN_CONSTRAINT_RATIO).then_some(Relocalisation {
             reference: None,
-            keyframe: nearest,
+            keyframe: centre,
             pose: m.pose,
             score: m.score,
         })
