@@ -15,6 +15,8 @@ use dikslam::slam::{Session, SessionConfig};
 #[derive(Clone, Copy, PartialEq)]
 enum Sensors {
     Lidar,
+    /// Lidar and odometry at the simulator's full rate, 10 Hz.
+    LidarAt10Hz,
     LidarAndCamera,
     /// The RGB-D camera alone (the lidar scans dropped), at 10 Hz for `duration_s`.
     RgbdOnly {
@@ -31,6 +33,11 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
         Sensors::RgbdOnly { duration_s } | Sensors::Handheld { duration_s } => SimOptions {
             seed,
             duration_s: Some(duration_s),
+            ..SimOptions::default()
+        },
+        Sensors::LidarAt10Hz => SimOptions {
+            seed,
+            camera: false,
             ..SimOptions::default()
         },
         _ => SimOptions {
@@ -176,20 +183,34 @@ fn a_handheld_depth_camera_tracks_on_its_own_odometry() {
     assert_static_depth_run(3, Sensors::Handheld { duration_s: 120.0 }, 0.3);
 }
 
-#[test]
-fn removed_objects_are_found_as_changes() {
-    let s = run(ScenarioKind::Dynamic, 5, "dik", Sensors::Lidar);
+fn assert_changes_found(seed: u64, sensors: Sensors, min_rate_percent: f64) {
+    let s = run(ScenarioKind::Dynamic, seed, "dik", sensors);
     let c = &s.changes;
     assert_eq!(c.ground_truth, 21);
     let rate = c.detection_rate_percent.unwrap();
     let precision = c.precision.unwrap();
     eprintln!(
-        "dynamic: rate {rate:.1} %, precision {precision:.2}, ATE {:.3}",
+        "dynamic, seed {seed}: rate {rate:.1} %, precision {precision:.2}, ATE {:.3}",
         s.ate_rmse_m
     );
-    // Seed 5 (lidar, 1 Hz) gives 100 % and 1.00: 21 of 21 found, none false. It gave 95.2 % and
-    // 0.62 before wall stretches cleared beside a doorway, and walls the first lap drew off,
-    // stopped counting; the margin is one object missed or two false.
-    assert!(rate >= 95.0, "{c:?}");
+    assert!(rate >= min_rate_percent, "{c:?}");
     assert!(precision >= 0.9, "{c:?}");
+}
+
+/// Seed 5 (lidar, 1 Hz) gives 100 % and 1.00: 21 of 21 found, none false. It gave 95.2 % and
+/// 0.62 before wall stretches cleared beside a doorway, and walls the first lap drew off,
+/// stopped counting; the margin is one object missed or two false.
+#[test]
+fn removed_objects_are_found_as_changes() {
+    assert_changes_found(5, Sensors::Lidar, 95.0);
+}
+
+/// At 10 Hz each cell is seen ten times as often. Seed 3 (never tuned on) finds 19 of 21, none
+/// false: the two missed are tables standing against a wall, whose wall-side legs lie within
+/// the structure margin. Before a cell's observations counted only within 8 m and half a second
+/// apart it found 19 with 4 false (seeds 1 and 2: 20 and 19 with 3 and 5 false, now 21 and 21
+/// with none); the margin is one more object missed.
+#[test]
+fn removed_objects_are_found_as_changes_at_the_lidars_full_rate() {
+    assert_changes_found(3, Sensors::LidarAt10Hz, 85.0);
 }

@@ -1,4 +1,4 @@
-//! §8 change detection: cells whose settled state (held for ≥ 3 observations) differs from
+//! §8 change detection: cells whose settled state (held for ≥ 3 counted observations) differs from
 //! their reference state (occupied→free "removed", free→occupied "appeared"), grouped into
 //! regions and reported once each.
 

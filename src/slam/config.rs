@@ -36,6 +36,13 @@ pub struct GridConfig {
     /// mapped a few centimetres off (drift that a later loop closure takes out) and seen
     /// again at a grazing angle is missed only close to the wall.
     pub open_band_m: f64,
+    /// Change detection trusts a cell's new state only from observations this close to the
+    /// sensor: a surface seen far off at a grazing angle lands a cell or two off with the
+    /// smallest heading error, and would flip cells that did not change.
+    pub evidence_range_m: f64,
+    /// Observations of a cell count towards its settling only this far apart in time: at a
+    /// high frame rate consecutive scans see a cell from nearly the same place and err alike.
+    pub settle_interval_s: f64,
 }
 
 impl Default for GridConfig {
@@ -50,6 +57,8 @@ impl Default for GridConfig {
             clamp_max: 0.97,
             max_insert_range_m: 30.0,
             open_band_m: 0.125,
+            evidence_range_m: 8.0,
+            settle_interval_s: 0.5,
         }
     }
 }
@@ -468,6 +477,8 @@ impl SessionConfig {
         }
         positive("grid.max_insert_range_m", g.max_insert_range_m)?;
         non_negative("grid.open_band_m", g.open_band_m)?;
+        positive("grid.evidence_range_m", g.evidence_range_m)?;
+        non_negative("grid.settle_interval_s", g.settle_interval_s)?;
         let m = &self.mcl;
         if m.particles == 0 || m.particles > 100_000 {
             return Err(bad("mcl.particles", "must lie in 1..=100000"));

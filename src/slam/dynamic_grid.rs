@@ -44,7 +44,8 @@ struct LogOdds {
 /// Cells per chunk side.
 pub const CHUNK: i32 = 64;
 
-/// A state held for this many consecutive observations is settled (§8 change detection).
+/// A state held for this many counted observations is settled (§8 change detection): near
+/// the sensor (`GridConfig::evidence_range_m`) and `GridConfig::settle_interval_s` apart.
 pub const SETTLED_STREAK: u16 = 3;
 
 /// The discrete state of a cell (§8: occupied above 0.65, free below 0.35).
@@ -90,8 +91,10 @@ struct Cell {
     log_odds: f32,
     /// Seconds since the grid's epoch of the last update; negative = never observed.
     t_last: f32,
-    /// Consecutive observations whose resulting state equals the current one.
+    /// Counted observations (see [`SETTLED_STREAK`]) since the state last changed.
     streak: u16,
+    /// Seconds since the epoch at which the streak last grew.
+    t_streak: f32,
     /// Scan counter of the last update, so a cell is updated at most once per scan.
     scan_id: u32,
     /// A ray passed the cell well clear of the surface it hit (or hit nothing), and no hit
@@ -104,6 +107,7 @@ const NEVER: Cell = Cell {
     log_odds: 0.0,
     t_last: -1.0,
     streak: 0,
+    t_streak: 0.0,
     scan_id: 0,
     open: false,
 };
@@ -319,7 +323,7 @@ impl DynamicGrid {
         }
     }
 
-    /// How many consecutive observations the current state of the cell has held.
+    /// How many counted observations the current state of the cell has held.
     pub fn streak(&self, c: CellIndex) -> u16 {
         let (k, i) = split(c);
         self.chunks.get(&k).map_or(0, |ch| ch.cells[i].streak)
@@ -413,10 +417,18 @@ impl DynamicGrid {
         }
     }
 
-    /// Applies one observation (`hit` or miss; `open`: a miss well clear of the ray's surface)
-    /// at time `stamp_s` to a cell, unless the cell was already updated by the current scan.
+    /// Applies one observation (`hit` or miss; `open`: a miss well clear of the ray's surface;
+    /// `evidence`: taken near enough to count for change detection) at time `stamp_s` to a
+    /// cell, unless the cell was already updated by the current scan.
     /// Returns whether the state changed, and whether it changed into or out of occupied.
-    fn observe(&mut self, c: CellIndex, hit: bool, open: bool, stamp_s: f64) -> (bool, bool) {
+    fn observe(
+        &mut self,
+        c: CellIndex,
+        hit: bool,
+        open: bool,
+        evidence: bool,
+        stamp_s: f64,
+    ) -> (bool, bool) {
         let epoch = *self.epoch_s.get_or_insert(stamp_s);
         let t = (stamp_s - epoch) as f32;
         let (k, i) = split(c);
@@ -447,18 +459,26 @@ impl DynamicGrid {
         cell.log_odds = l as f32;
         cell.t_last = t.max(0.0);
         cell.scan_id = scan_id;
+        let open = open && evidence;
         let opened = !hit && open && !cell.open;
         cell.open = !hit && (open || cell.open);
         let after = state_of(cell.log_odds);
-        if after == before {
+        if after != before {
+            cell.streak = 0;
+        }
+        // An observation counts towards settling when it is near, and apart in time from the
+        // last one that counted.
+        let counts = evidence
+            && (cell.streak == 0
+                || f64::from(cell.t_last - cell.t_streak) >= cfg.settle_interval_s);
+        if counts {
             cell.streak = cell.streak.saturating_add(1);
-        } else {
-            cell.streak = 1;
+            cell.t_streak = cell.t_last;
         }
         // A settled free cell a ray now passes in the open settles again: only now does change
         // detection take it for free space.
-        let reopened = opened && after == CellState::Free && cell.streak > SETTLED_STREAK;
-        if (cell.streak == SETTLED_STREAK || reopened)
+        let reopened = opened && after == CellState::Free && cell.streak >= SETTLED_STREAK;
+        if ((counts && cell.streak == SETTLED_STREAK) || reopened)
             && after != CellState::Unknown
             && let Some(s) = self.settled.as_mut()
         {
@@ -484,6 +504,7 @@ impl DynamicGrid {
     ) -> usize {
         self.scan_counter = self.scan_counter.wrapping_add(1).max(1);
         let max_r = self.config.max_insert_range_m;
+        let evidence_m = self.config.evidence_range_m;
         let res = self.config.resolution_m;
         let origin = self.cell_of(sensor.x, sensor.y);
         let mut rays: Vec<Ray> = Vec::with_capacity(scan.len());
@@ -505,6 +526,7 @@ impl DynamicGrid {
                 beam: i,
                 end: self.cell_of(end_m.0, end_m.1),
                 end_m,
+                range_m: range,
                 hit,
                 tangent: None,
             });
@@ -513,7 +535,8 @@ impl DynamicGrid {
         let (mut changed, mut flips) = (0, 0);
         for ray in &rays {
             if ray.hit {
-                let (state_changed, flipped) = self.observe(ray.end, true, false, stamp_s);
+                let near = ray.range_m <= evidence_m;
+                let (state_changed, flipped) = self.observe(ray.end, true, false, near, stamp_s);
                 changed += usize::from(state_changed);
                 flips += usize::from(flipped);
             }
@@ -524,6 +547,7 @@ impl DynamicGrid {
             cells.clear();
             bresenham(origin, ray.end, &mut cells);
             let n = cells.len();
+            let step_m = ray.range_m / n.max(1) as f64;
             for (j, &c) in cells.iter().enumerate() {
                 if ray.hit && j + 1 == n {
                     continue;
@@ -531,7 +555,8 @@ impl DynamicGrid {
                 let Some(open) = ray.miss(self.cell_centre(c), res, band) else {
                     continue;
                 };
-                let (state_changed, flipped) = self.observe(c, false, open, stamp_s);
+                let near = (j as f64) * step_m <= evidence_m;
+                let (state_changed, flipped) = self.observe(c, false, open, near, stamp_s);
                 changed += usize::from(state_changed);
                 flips += usize::from(flipped);
             }
@@ -550,6 +575,7 @@ struct Ray {
     beam: usize,
     end: CellIndex,
     end_m: (f64, f64),
+    range_m: f64,
     hit: bool,
     /// Unit direction of the surface at the endpoint, from the neighbouring beams' endpoints.
     tangent: Option<(f64, f64)>,
@@ -655,7 +681,7 @@ mod tests {
         let c = (3, 4);
         let miss = |g: &mut DynamicGrid, open: bool, t: f64| {
             g.scan_counter += 1;
-            g.observe(c, false, open, t);
+            g.observe(c, false, open, true, t);
             g.take_settled()
         };
         let settled_at = (0..10).find(|&k| miss(&mut g, false, f64::from(k)) == vec![c]);
@@ -878,7 +904,12 @@ mod tests {
         };
         let mut with_box = walls(0.0);
         with_box.push(([9.0, -0.3], [9.0, 0.3]));
-        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        // The box lies 9 m from the second pose: count evidence that far.
+        let config = GridConfig {
+            evidence_range_m: 12.0,
+            ..GridConfig::default()
+        };
+        let mut g = DynamicGrid::new(config, true);
         scan_segments(&mut g, &with_box, &Pose2::new(6.0, 0.0, 0.0), 0..5);
         let wall_row: Vec<CellIndex> = (0..40)
             .map(|i| g.cell_of(5.0 + 0.05 * f64::from(i), 1.02))
@@ -906,5 +937,55 @@ mod tests {
         let (lo, hi) = g.bounds().unwrap();
         assert!(lo.0 < -190 && hi.1 > 190);
         assert!(g.chunk_count() >= 3);
+    }
+
+    #[test]
+    fn observations_closer_in_time_than_the_settle_interval_count_once() {
+        let mut g = DynamicGrid::new(GridConfig::default(), true);
+        g.record_settled();
+        let c = (3, 4);
+        let mut settled_at = None;
+        // Twelve misses at 8 Hz: free from the second (t = 0.125 s), which counts, then
+        // counted again only at 0.625 and 1.125 s.
+        for k in 0..12 {
+            g.scan_counter += 1;
+            let t = 0.125 * f64::from(k);
+            g.observe(c, false, true, true, t);
+            if g.take_settled() == vec![c] {
+                settled_at.get_or_insert(k);
+            }
+        }
+        assert_eq!(g.state(c), CellState::Free);
+        assert_eq!(
+            settled_at,
+            Some(9),
+            "settles at the third counted observation"
+        );
+    }
+
+    #[test]
+    fn cells_seen_beyond_the_evidence_range_neither_settle_nor_open() {
+        let config = GridConfig {
+            evidence_range_m: 1.5,
+            ..GridConfig::default()
+        };
+        let mut g = DynamicGrid::new(config, true);
+        g.record_settled();
+        let p = Pose2::new(0.0, 0.0, 0.0);
+        let mut settled = Vec::new();
+        for k in 0..5 {
+            g.insert_scan(&p, &wall_scan(), None, f64::from(k));
+            settled.extend(g.take_settled());
+        }
+        let (near, far, wall) = (
+            g.cell_of(1.0, 0.0),
+            g.cell_of(1.6, 0.0),
+            g.cell_of(2.01, 0.0),
+        );
+        assert_eq!(g.state(far), CellState::Free, "the map still uses far rays");
+        assert_eq!(g.state(wall), CellState::Occupied);
+        assert!(settled.contains(&near) && g.is_open(near));
+        assert!(!settled.contains(&far) && !g.is_open(far));
+        assert!(!settled.contains(&wall));
     }
 }
