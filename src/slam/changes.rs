@@ -1,6 +1,6 @@
-//! §8 change detection: cells whose settled state (held for ≥ 3 counted observations) differs from
-//! their reference state (occupied→free "removed", free→occupied "appeared"), grouped into
-//! regions and reported once each.
+//! §8 change detection: cells whose settled state (held for ≥ 3 counted observations) differs
+//! from their reference state (occupied→free "removed", free→occupied "appeared"), grouped
+//! into regions and reported once each.
 
 use super::config::ChangeConfig;
 use super::dynamic_grid::{CellIndex, CellState, DynamicGrid};
