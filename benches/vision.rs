@@ -55,6 +55,8 @@ fn both(img: &RgbImage, bands: Bands) -> RgbImage {
 }
 
 fn filters(c: &mut Criterion) {
+    // As the server runs: the pool threads below keep their freed buffers.
+    dikslam::allocator::keep_freed_memory();
     let img = frame();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

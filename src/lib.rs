@@ -2,6 +2,7 @@
 //! is synchronous and deterministic; `store` and `service` wrap it; `sim` and `datasets` only
 //! produce frames.
 
+pub mod allocator;
 pub mod config;
 pub mod datasets;
 pub mod eval;

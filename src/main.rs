@@ -42,6 +42,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    dikslam::allocator::keep_freed_memory();
     match run(Cli::parse().command) {
         Ok(()) => ExitCode::SUCCESS,
         // The reader went away (`dikslam run --json | head`): stop quietly, as Unix tools do.
