@@ -627,6 +627,12 @@ mod tests {
         c.grid.open_band_m = f64::INFINITY;
         assert_eq!(c.validate().unwrap_err().field, "grid.open_band_m");
         let mut c = SessionConfig::default();
+        c.grid.evidence_range_m = 0.0;
+        assert_eq!(c.validate().unwrap_err().field, "grid.evidence_range_m");
+        let mut c = SessionConfig::default();
+        c.grid.settle_interval_s = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "grid.settle_interval_s");
+        let mut c = SessionConfig::default();
         c.changes.confirm_s = -1.0;
         assert_eq!(c.validate().unwrap_err().field, "changes.confirm_s");
     }
