@@ -1,6 +1,7 @@
 //! The engine's headline numbers on the simulator's scenarios, seeded so they cannot flake:
 //! lidar and odometry at 1 Hz, in process, and the 320×240 camera where a test asks for it;
-//! the depth camera alone at 10 Hz over part of the route, with and without wheel odometry.
+//! lidar at the full 10 Hz for change detection; the depth camera alone at 10 Hz over part of
+//! the route, with and without wheel odometry.
 //! `dikslam run` on a `dikslam sim` folder gives the full-route and full-rate numbers (README,
 //! "Status").
 
