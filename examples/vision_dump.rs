@@ -42,6 +42,9 @@ struct Args {
     /// Filter configuration JSON (missing fields default).
     #[arg(long)]
     filters: Option<PathBuf>,
+    /// Choose the frames where the shadow filter masks the most pixels outside the truth.
+    #[arg(long)]
+    worst_false_shadow: bool,
 }
 
 /// Blends `colour` into `img` where `mask` is set.
@@ -152,7 +155,18 @@ fn main() -> Result<()> {
         usize::MAX
     }) {
         let f = f?;
-        let s = f.shadow_mask.as_raw().iter().filter(|&&m| m != 0).count();
+        let s = if args.worst_false_shadow {
+            let rgb = f.frame.rgb.as_ref().context("no rgb")?;
+            let out = filter_frame(rgb, &cfg)?;
+            out.shadow_mask
+                .bits()
+                .iter()
+                .zip(f.shadow_mask.as_raw())
+                .filter(|(o, t)| **o != 0 && **t == 0)
+                .count()
+        } else {
+            f.shadow_mask.as_raw().iter().filter(|&&m| m != 0).count()
+        };
         let h = f
             .highlight_mask
             .as_raw()
@@ -217,7 +231,14 @@ fn main() -> Result<()> {
                 r.candidate_px,
                 r.components
                     .iter()
-                    .map(|c| (c.area_px, format!("{:?}", c.decision)))
+                    .map(|c| (
+                        c.area_px,
+                        c.ring_px,
+                        c.lit_ring_px,
+                        c.mean_intensity.round(),
+                        c.ring_mean_intensity.round(),
+                        format!("{:?}", c.decision)
+                    ))
                     .collect::<Vec<_>>()
             );
         }
