@@ -189,6 +189,12 @@ pub struct KeyframeConfig {
     /// signature: in `vision_eval` (seed 1, +10 %) 90 % of queries' best right keyframe reach
     /// 617; §11's 850 suits the grey signature, whose values sit higher.
     pub signature_min_sim: f64,
+    /// Signature absolute similarity a depth camera's loop closure needs between the new
+    /// keyframe and one of the candidate's neighbours (0 = off). Its narrow view's match pins
+    /// little: a wall seen head-on slid 0.8 m along it, a corridor fitted turned round. On the
+    /// simulator's 10 Hz routes, 26 of 85 closures (dynamic, seed 2) were wrong by over 15 cm
+    /// or 1.5°; lower than relocalisation's, since a revisit sees the place from elsewhere.
+    pub loop_signature_min_sim: f64,
     /// §11 distinctiveness ratio Dis(b2)/Dis(b1).
     pub distinctiveness: f64,
 }
@@ -202,6 +208,7 @@ impl Default for KeyframeConfig {
             loop_min_hops: 0,
             verify_min_score: 0.6,
             signature_min_sim: 600.0,
+            loop_signature_min_sim: 500.0,
             distinctiveness: 1.15,
         }
     }
@@ -567,6 +574,14 @@ impl SessionConfig {
         if !(kf.signature_min_sim.is_finite() && (0.0..=1000.0).contains(&kf.signature_min_sim)) {
             return Err(bad("keyframes.signature_min_sim", "must lie in [0, 1000]"));
         }
+        if !(kf.loop_signature_min_sim.is_finite()
+            && (0.0..=1000.0).contains(&kf.loop_signature_min_sim))
+        {
+            return Err(bad(
+                "keyframes.loop_signature_min_sim",
+                "must lie in [0, 1000]",
+            ));
+        }
         if !(kf.distinctiveness.is_finite() && kf.distinctiveness >= 1.0) {
             return Err(bad("keyframes.distinctiveness", "must be at least 1"));
         }
@@ -635,6 +650,12 @@ mod tests {
         let mut c = SessionConfig::default();
         c.changes.confirm_s = -1.0;
         assert_eq!(c.validate().unwrap_err().field, "changes.confirm_s");
+        let mut c = SessionConfig::default();
+        c.keyframes.loop_signature_min_sim = 1001.0;
+        assert_eq!(
+            c.validate().unwrap_err().field,
+            "keyframes.loop_signature_min_sim"
+        );
     }
 
     #[test]

@@ -4,7 +4,9 @@
 
 use super::config::KeyframeConfig;
 use super::keyframes::Keyframe;
-use super::place_recognition::{Candidate, PlaceIndex, neighbourhood, neighbourhood_reference};
+use super::place_recognition::{
+    Candidate, PlaceIndex, looks_alike, neighbourhood, neighbourhood_reference,
+};
 use super::pose_graph::{Edge, EdgeKind, OptimizerConfig, PoseGraph, PoseGraphError, rotation};
 use super::scan_matcher::{
     MatchResult, ScanMatcherConfig, ScanReference, SearchWindow, is_narrow, scan_points,
@@ -288,6 +290,21 @@ impl LoopCloser {
             }
         }
         let query = scan_points(&newest.scan, &newest.sensor_mount);
+        // A narrow view's match pins little (a wall seen head-on slides along it; a corridor
+        // seen turned round fits as well): with a camera, the image must agree too.
+        let image_agrees = |j: usize| {
+            let Some(sig) = newest
+                .signature
+                .as_ref()
+                .filter(|_| is_narrow(&newest.scan))
+            else {
+                return true;
+            };
+            keyframes[neighbourhood(j, VERIFY_NEIGHBOURS, keyframes.len())]
+                .iter()
+                .any(|kf| looks_alike(kf, sig, cfg.loop_signature_min_sim))
+        };
+        tries.retain(|t| image_agrees(t.0.keyframe));
         let allowed: Vec<bool> = (0..limit).map(old_enough).collect();
         if let Some(c) = self.best_verified(keyframes, k, &query, &tries, matcher) {
             return Some(c);
@@ -305,7 +322,9 @@ impl LoopCloser {
         });
         let mut by_appearance = Vec::new();
         for c in by_descriptor {
-            if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4) {
+            if tries.iter().all(|t| t.0.keyframe.abs_diff(c.keyframe) > 4)
+                && image_agrees(c.keyframe)
+            {
                 // A place found by appearance alone must explain more of the scan.
                 by_appearance.push((
                     c,
@@ -518,6 +537,96 @@ mod tests {
         }
         let again = closed.search(&kfs, &index, &cfg, &matcher);
         assert!(again.is_none_or(|c| c.from.abs_diff(39) > 8), "{again:?}");
+    }
+
+    #[test]
+    fn a_depth_cameras_loop_needs_the_image_to_agree() {
+        // Two passes along a cluttered hall with a 60° view turned towards one wall; the second
+        // at the first's poses.
+        use crate::slam::synthetic_room::{random_room, scan_room};
+        use crate::vision::signature::{Signature, SignatureConfig, sim_abs};
+        use rand::{Rng, SeedableRng};
+        let pose = |id: usize| Pose2::new(1.0 + (id % 40) as f64 * 0.5, 2.0, 0.6);
+        let path: Vec<Pose2> = (0..40).map(pose).collect();
+        let hall = random_room(5, 22.0, 4.0, 40, &path);
+        // A random colour mosaic per place, of `tile`-pixel tiles: a place seen again in the
+        // same light shows the same mosaic, in another light four large tiles.
+        let picture = |place: usize, tile: u32| {
+            let mut rng =
+                rand_chacha::ChaCha8Rng::seed_from_u64((place as u64) << 8 | u64::from(tile));
+            let cols = 128 / tile;
+            let tiles: Vec<[u8; 3]> = (0..cols * 96u32.div_ceil(tile))
+                .map(|_| rng.random())
+                .collect();
+            let img = crate::sensors::RgbImage::from_fn(128, 96, |u, v| {
+                image::Rgb(tiles[(v / tile * cols + u / tile) as usize])
+            });
+            Signature::from_image(&img, &SignatureConfig::default())
+        };
+        let passes = |second_tile: u32| {
+            (0..80)
+                .map(|id| Keyframe {
+                    scan: scan_room(&hall, &pose(id), 61, 60f64.to_radians(), 6.0, 0.0, 1),
+                    signature: Some(picture(id % 40, if id < 40 { 16 } else { second_tile })),
+                    ..kf(id, pose(id))
+                })
+                .collect::<Vec<_>>()
+        };
+        let search = |kfs: &[Keyframe], min_sim: f64| {
+            let mut lc = LoopCloser::new();
+            for i in 0..kfs.len() {
+                lc.add_keyframe(&kfs[..=i], i.checked_sub(1)).unwrap();
+            }
+            let cfg = KeyframeConfig {
+                loop_signature_min_sim: min_sim,
+                ..KeyframeConfig::default()
+            };
+            lc.search(
+                kfs,
+                &PlaceIndex::build(kfs),
+                &cfg,
+                &ScanMatcherConfig::default(),
+            )
+        };
+        // The gate sits between the two lights' similarity and the same light's (1000).
+        let other = passes(64);
+        let across = (34..=44)
+            .map(|j| {
+                sim_abs(
+                    other[j].signature.as_ref().unwrap(),
+                    other[79].signature.as_ref().unwrap(),
+                )
+            })
+            .fold(0.0, f64::max);
+        assert!(across < 900.0, "{across}");
+        let gate = (across + 1000.0) / 2.0;
+        let same = passes(16);
+        assert!(is_narrow(&same[79].scan));
+        let found = search(&same[..], gate).unwrap();
+        assert!(
+            found.from < 40 && found.pose.distance(&same[79].pose) < 0.05,
+            "{found:?}"
+        );
+        // The same hall in another light: the scans fit as well, but the images do not.
+        assert_eq!(search(&other[..], gate), None);
+        assert!(search(&other[..], 0.0).is_some());
+        // A lidar's view needs no image: wide scans close the loop in either light.
+        let wide: Vec<Keyframe> = other
+            .iter()
+            .map(|k| Keyframe {
+                scan: scan_room(
+                    &hall,
+                    &k.pose,
+                    360,
+                    2.0 * std::f64::consts::PI,
+                    20.0,
+                    0.0,
+                    1,
+                ),
+                ..k.clone()
+            })
+            .collect();
+        assert!(search(&wide[..], gate).is_some());
     }
 
     #[test]
