@@ -291,7 +291,7 @@ impl LoopCloser {
         }
         let query = scan_points(&newest.scan, &newest.sensor_mount);
         // A narrow view's match pins little (a wall seen head-on slides along it; a corridor
-        // seen turned round fits as well): with a camera, the image must agree too.
+        // seen turned round fits as well): where both sides have images, they must agree too.
         let image_agrees = |j: usize| {
             let Some(sig) = newest
                 .signature
@@ -300,9 +300,11 @@ impl LoopCloser {
             else {
                 return true;
             };
-            keyframes[neighbourhood(j, VERIFY_NEIGHBOURS, keyframes.len())]
+            let mut seen = keyframes[neighbourhood(j, VERIFY_NEIGHBOURS, keyframes.len())]
                 .iter()
-                .any(|kf| looks_alike(kf, sig, cfg.loop_signature_min_sim))
+                .filter(|kf| kf.signature.as_ref().is_some_and(|s| s.comparable(sig)))
+                .peekable();
+            seen.peek().is_none() || seen.any(|kf| looks_alike(kf, sig, cfg.loop_signature_min_sim))
         };
         tries.retain(|t| image_agrees(t.0.keyframe));
         let allowed: Vec<bool> = (0..limit).map(old_enough).collect();
@@ -610,6 +612,15 @@ mod tests {
         // The same hall in another light: the scans fit as well, but the images do not.
         assert_eq!(search(&other[..], gate), None);
         assert!(search(&other[..], 0.0).is_some());
+        // Without images of the first pass there is nothing to compare: the scans decide.
+        let unseen: Vec<Keyframe> = other
+            .iter()
+            .map(|k| Keyframe {
+                signature: k.signature.clone().filter(|_| k.id >= 40),
+                ..k.clone()
+            })
+            .collect();
+        assert!(search(&unseen[..], gate).is_some());
         // A lidar's view needs no image: wide scans close the loop in either light.
         let wide: Vec<Keyframe> = other
             .iter()
