@@ -165,12 +165,13 @@ fn assert_static_depth_run(seed: u64, sensors: Sensors, max_ate_m: f64) {
 /// ahead, walls seen one at a time, an atrium with nothing in range for 30 s.
 #[test]
 fn a_depth_camera_alone_tracks_the_route_without_false_kidnaps() {
-    assert_static_depth_run(2, Sensors::RgbdOnly { duration_s: 120.0 }, 0.1);
+    assert_static_depth_run(2, Sensors::RgbdOnly { duration_s: 120.0 }, 0.05);
 }
 
-/// Issue 5's static target with the depth camera and wheel odometry: in process seed 3 gives
-/// 0.020 m and seed 2 (above) 0.030 m. `dikslam run` on seed 3's first 120 s gave 0.100 m, no
-/// better than odometry, before the likelihood field kept up with the newest walls.
+/// Issue 5's static target with the depth camera and wheel odometry: in process seeds 3 and 2
+/// (above) give 0.019 m each (0.020 and 0.030 before a narrow view's loop closures needed the
+/// image to agree). `dikslam run` on seed 3's first 120 s gave 0.100 m, no better than
+/// odometry, before the likelihood field kept up with the newest walls.
 #[test]
 fn a_depth_camera_with_wheels_maps_the_route_to_a_few_centimetres() {
     assert_static_depth_run(3, Sensors::RgbdOnly { duration_s: 120.0 }, 0.05);
