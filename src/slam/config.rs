@@ -422,6 +422,15 @@ fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// A signature similarity (Sim_abs, §11), which lies in [0, 1000].
+fn similarity(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && (0.0..=1000.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(bad(field, "must lie in [0, 1000]"))
+    }
+}
+
 fn probability(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 && v < 1.0 {
         Ok(())
@@ -571,17 +580,11 @@ impl SessionConfig {
         positive("keyframes.min_translation_m", kf.min_translation_m)?;
         positive("keyframes.min_rotation_rad", kf.min_rotation_rad)?;
         probability("keyframes.verify_min_score", kf.verify_min_score)?;
-        if !(kf.signature_min_sim.is_finite() && (0.0..=1000.0).contains(&kf.signature_min_sim)) {
-            return Err(bad("keyframes.signature_min_sim", "must lie in [0, 1000]"));
-        }
-        if !(kf.loop_signature_min_sim.is_finite()
-            && (0.0..=1000.0).contains(&kf.loop_signature_min_sim))
-        {
-            return Err(bad(
-                "keyframes.loop_signature_min_sim",
-                "must lie in [0, 1000]",
-            ));
-        }
+        similarity("keyframes.signature_min_sim", kf.signature_min_sim)?;
+        similarity(
+            "keyframes.loop_signature_min_sim",
+            kf.loop_signature_min_sim,
+        )?;
         if !(kf.distinctiveness.is_finite() && kf.distinctiveness >= 1.0) {
             return Err(bad("keyframes.distinctiveness", "must be at least 1"));
         }
