@@ -635,29 +635,23 @@ mod tests {
 
     #[test]
     fn bad_values_name_their_field() {
-        let mut c = SessionConfig::default();
-        c.mcl.particles = 0;
-        assert_eq!(c.validate().unwrap_err().field, "mcl.particles");
-        let mut c = SessionConfig::default();
-        c.grid.resolution_m = f64::NAN;
-        assert_eq!(c.validate().unwrap_err().field, "grid.resolution_m");
-        let mut c = SessionConfig::default();
-        c.grid.open_band_m = f64::INFINITY;
-        assert_eq!(c.validate().unwrap_err().field, "grid.open_band_m");
-        let mut c = SessionConfig::default();
-        c.grid.evidence_range_m = 0.0;
-        assert_eq!(c.validate().unwrap_err().field, "grid.evidence_range_m");
-        let mut c = SessionConfig::default();
-        c.grid.settle_interval_s = f64::NAN;
-        assert_eq!(c.validate().unwrap_err().field, "grid.settle_interval_s");
-        let mut c = SessionConfig::default();
-        c.changes.confirm_s = -1.0;
-        assert_eq!(c.validate().unwrap_err().field, "changes.confirm_s");
-        let mut c = SessionConfig::default();
-        c.keyframes.loop_signature_min_sim = 1001.0;
-        assert_eq!(
-            c.validate().unwrap_err().field,
-            "keyframes.loop_signature_min_sim"
+        let refused = |edit: fn(&mut SessionConfig), field: &str| {
+            let mut c = SessionConfig::default();
+            edit(&mut c);
+            assert_eq!(c.validate().unwrap_err().field, field);
+        };
+        refused(|c| c.mcl.particles = 0, "mcl.particles");
+        refused(|c| c.grid.resolution_m = f64::NAN, "grid.resolution_m");
+        refused(|c| c.grid.open_band_m = f64::INFINITY, "grid.open_band_m");
+        refused(|c| c.grid.evidence_range_m = 0.0, "grid.evidence_range_m");
+        refused(
+            |c| c.grid.settle_interval_s = f64::NAN,
+            "grid.settle_interval_s",
+        );
+        refused(|c| c.changes.confirm_s = -1.0, "changes.confirm_s");
+        refused(
+            |c| c.keyframes.loop_signature_min_sim = 1001.0,
+            "keyframes.loop_signature_min_sim",
         );
     }
 
