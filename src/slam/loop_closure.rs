@@ -292,12 +292,12 @@ impl LoopCloser {
         let query = scan_points(&newest.scan, &newest.sensor_mount);
         // A narrow view's match pins little (a wall seen head-on slides along it; a corridor
         // seen turned round fits as well): where both sides have images, they must agree too.
+        let narrow_image = newest
+            .signature
+            .as_ref()
+            .filter(|_| is_narrow(&newest.scan));
         let image_agrees = |j: usize| {
-            let Some(sig) = newest
-                .signature
-                .as_ref()
-                .filter(|_| is_narrow(&newest.scan))
-            else {
+            let Some(sig) = narrow_image else {
                 return true;
             };
             let mut seen = keyframes[neighbourhood(j, VERIFY_NEIGHBOURS, keyframes.len())]
