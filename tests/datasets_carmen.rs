@@ -52,11 +52,18 @@ fn bundled_logs_match_the_data_readme() {
         assert_eq!(log.intervals_without_odometry(), gaps, "{name}: gaps");
         let frames: Vec<_> = log.frames().unwrap().collect::<Result<_, _>>().unwrap();
         assert_eq!(frames.len(), scans, "{name}: frames");
+        // The frame an interval without odometry leads to has none (a gap, not a robot that
+        // stood still); every other frame has it.
+        let without: Vec<usize> = (0..scans)
+            .filter(|&k| frames[k].odometry.is_none())
+            .collect();
+        let after_gaps: Vec<usize> = gaps.iter().map(|k| k + 1).collect();
+        assert_eq!(without, after_gaps, "{name}: frames without odometry");
         let reference = log.reference_poses();
         let same = frames
             .iter()
             .zip(&reference)
-            .filter(|(f, (_, r))| f.odometry.unwrap().pose == *r)
+            .filter(|(f, (_, r))| f.odometry.is_some_and(|o| o.pose == *r))
             .count();
         assert!(
             same <= 1,

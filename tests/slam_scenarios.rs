@@ -23,6 +23,8 @@ enum Sensors {
     RgbdOnly {
         duration_s: f64,
     },
+    /// The RGB-D camera alone and wheel odometry, at 1 Hz over the whole route.
+    RgbdOnlyAt1Hz,
     /// The RGB-D camera alone and no wheel odometry (a handheld camera), at 10 Hz.
     Handheld {
         duration_s: f64,
@@ -44,7 +46,7 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
         _ => SimOptions {
             seed,
             rate_hz: 1.0,
-            camera: sensors == Sensors::LidarAndCamera,
+            camera: matches!(sensors, Sensors::LidarAndCamera | Sensors::RgbdOnlyAt1Hz),
             ..SimOptions::default()
         },
     };
@@ -56,7 +58,10 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
     let (mut frames, mut truth) = (Vec::new(), Vec::new());
     for f in sim.frames() {
         let mut f = f.unwrap();
-        if matches!(sensors, Sensors::RgbdOnly { .. } | Sensors::Handheld { .. }) {
+        if matches!(
+            sensors,
+            Sensors::RgbdOnly { .. } | Sensors::RgbdOnlyAt1Hz | Sensors::Handheld { .. }
+        ) {
             f.frame.scan = None;
         }
         if matches!(sensors, Sensors::Handheld { .. }) {
@@ -140,6 +145,14 @@ fn every_kidnap_is_detected_and_recovered_with_lidar_only() {
 #[test]
 fn every_kidnap_is_detected_and_recovered_with_the_camera() {
     assert_every_kidnap_is_handled(4, Sensors::LidarAndCamera);
+}
+
+/// A depth camera's narrow view fits an identical room as well as the right one, and a wall
+/// seen head-on pins no place along it: the carries are seen as views that jumped while the
+/// wheels stood still, and each is placed by the keyframe its image recognised.
+#[test]
+fn every_kidnap_is_detected_and_recovered_with_a_depth_camera_alone() {
+    assert_every_kidnap_is_handled(4, Sensors::RgbdOnlyAt1Hz);
 }
 
 /// Seed 1: a carry 7.8 m back along the same corridor, where a search of the whole map finds

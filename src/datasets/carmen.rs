@@ -278,7 +278,8 @@ impl CarmenLog {
             .collect()
     }
 
-    /// Frame k: its time, raw odometry and scan.
+    /// Frame k: its time, raw odometry and scan. A frame reached by an interval without
+    /// odometry has none: its zero increment is a gap, not a robot standing still.
     pub fn frame(&self, k: usize) -> Result<Frame, DatasetError> {
         let sensor = |source| DatasetError::Sensor {
             path: self.path.clone(),
@@ -295,10 +296,11 @@ impl CarmenLog {
                 format!("frame {k} is past the last of {}", self.len()),
             ));
         };
+        let gap = k > 0 && self.intervals_without_odometry().contains(&(k - 1));
         let odometry = Odometry::new(p.x, p.y, p.theta).map_err(sensor)?;
         Frame::new(
             stamp,
-            Some(odometry),
+            (!gap).then_some(odometry),
             None,
             None,
             Some(scan.clone()),

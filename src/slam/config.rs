@@ -151,6 +151,13 @@ pub struct KidnapConfig {
     /// resumes from the dead-reckoned pose instead of staying lost until a known place shows
     /// up. 0 keeps it kidnapped.
     pub resume_after_m: f64,
+    /// A frame on which the wheels stood still is a carry when at least this fraction of its
+    /// scan's beams changed since the previous frame (a fitting scan proves nothing: a carry
+    /// into an identical room fits as well). 0 turns the carry cue off.
+    pub carry_scan_change: f64,
+    /// Where both frames have images, a carry also needs their signatures to differ: Sim_abs
+    /// below this (a robot standing still sees the same image, ≥ 935 in the simulator).
+    pub carry_max_sim: f64,
 }
 
 impl Default for KidnapConfig {
@@ -167,6 +174,8 @@ impl Default for KidnapConfig {
             elsewhere_frames: 3,
             probation_m: 4.0,
             resume_after_m: 10.0,
+            carry_scan_change: 0.5,
+            carry_max_sim: 800.0,
         }
     }
 }
@@ -439,6 +448,15 @@ fn probability(field: &str, v: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// A fraction where 0 is allowed (it turns a rule off) and so is 1.
+fn fraction(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(bad(field, "must lie in [0, 1]"))
+    }
+}
+
 impl SessionConfig {
     /// A named preset: `dik` (every stage on) or `baseline-mcl` (the thesis' original
     /// Monte-Carlo: no filters, no dynamic cells, no kidnap recovery, no loop closure).
@@ -529,9 +547,11 @@ impl SessionConfig {
         probability("kidnap.gamma", k.gamma)?;
         probability("kidnap.doubt_score", k.doubt_score)?;
         probability("kidnap.min_known_fraction", k.min_known_fraction)?;
-        probability("kidnap.see_through_fraction", k.see_through_fraction)?;
+        fraction("kidnap.see_through_fraction", k.see_through_fraction)?;
         probability("kidnap.elsewhere_margin", k.elsewhere_margin)?;
         probability("kidnap.elsewhere_min_score", k.elsewhere_min_score)?;
+        fraction("kidnap.carry_scan_change", k.carry_scan_change)?;
+        similarity("kidnap.carry_max_sim", k.carry_max_sim)?;
         if !(k.probation_m.is_finite() && k.probation_m >= 0.0) {
             return Err(bad("kidnap.probation_m", "must be a non-negative distance"));
         }
@@ -653,6 +673,20 @@ mod tests {
             |c| c.keyframes.loop_signature_min_sim = 1001.0,
             "keyframes.loop_signature_min_sim",
         );
+        refused(
+            |c| c.kidnap.carry_scan_change = 1.5,
+            "kidnap.carry_scan_change",
+        );
+        refused(|c| c.kidnap.carry_max_sim = -1.0, "kidnap.carry_max_sim");
+    }
+
+    #[test]
+    fn rules_that_zero_turns_off_accept_zero() {
+        let mut c = SessionConfig::default();
+        c.kidnap.see_through_fraction = 0.0;
+        c.kidnap.carry_scan_change = 0.0;
+        c.keyframes.loop_signature_min_sim = 0.0;
+        c.validate().unwrap();
     }
 
     #[test]

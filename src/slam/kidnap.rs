@@ -12,6 +12,8 @@ pub enum KidnapCause {
     ClientFlag,
     /// Another place of the map explains the scan clearly better, frame after frame.
     BetterPlaceElsewhere,
+    /// The wheels stood still while the view jumped: the robot was picked up and set down.
+    Carried,
 }
 
 /// Counts consecutive bad-fit and lost-odometry frames, and places elsewhere that agree.

@@ -1,5 +1,6 @@
 //! The SLAM engine: one `Session` per robot run, fed one `Frame` at a time.
 
+pub mod carry;
 pub mod changes;
 pub mod config;
 pub mod dynamic_grid;

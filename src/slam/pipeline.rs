@@ -1,6 +1,7 @@
 //! `Session::process(Frame) -> FrameResult`: the one entry point of the engine, used by the
 //! server, `dikslam run` and the tests alike.
 
+use super::carry::{View, stood_still, view_jumped};
 use super::changes::{ChangeKind, ChangeRegion, ChangeTracker};
 use super::config::{ConfigError, OdometrySource, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
@@ -14,7 +15,10 @@ use super::mcl::{
     BeamSet, Particle, ParticleFilter, gate_half_widths, mean_log_score, step_mahalanobis2,
 };
 use super::occupancy_map::OccupancyMap;
-use super::place_recognition::{Candidate, PlaceIndex, looks_alike, rank_signatures, verify};
+use super::place_recognition::{
+    Candidate, PlaceIndex, looks_alike, neighbourhood, neighbourhood_reference, rank_signatures,
+    verify,
+};
 use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, is_narrow, scan_points};
 use crate::geometry::{OffPlane, Pose2, Pose3, wrap_angle};
@@ -194,10 +198,6 @@ impl Timer {
 /// Occupied cells that may appear or vanish before the likelihood field is rebuilt early (it
 /// sees nothing else of the grid; free space and unknown cells do not count).
 const FIELD_MAX_FLIPS: usize = 100;
-/// How well a narrow view's match with a keyframe must pin its weakest direction to count as
-/// a place found: on the RGB-D static route, the place that drew every false relocalisation
-/// (a corner seen from the middle of a room) verified at 0.020–0.028.
-const NARROW_MIN_CONSTRAINT_RATIO: f64 = 0.05;
 
 /// Beams of a narrow view in mapped space that the particles are weighed on, at least.
 const MIN_NARROW_SCORED_BEAMS: usize = 20;
@@ -237,6 +237,8 @@ pub struct Session {
     visual: Option<RgbdOdometry>,
     /// The base pose RGB-D odometry gave on the last frame, in its own frame.
     last_visual: Option<Pose2>,
+    /// The previous frame's measurement scan and image, to see a carry's view jump.
+    last_view: Option<View>,
     /// The base's height and tilt from RGB-D odometry (level without it).
     off_plane: OffPlane,
     kidnap: KidnapDetector,
@@ -337,6 +339,7 @@ impl Session {
             seen_odometry: false,
             visual: None,
             last_visual: None,
+            last_view: None,
             off_plane: OffPlane::LEVEL,
             kidnap: KidnapDetector::default(),
             kidnapped: false,
@@ -724,8 +727,11 @@ impl Session {
     }
 
     /// Matches `query` at `guess` against the neighbourhood of keyframe `centre` of `keyframes`
-    /// (as a place of the own map; the caller names a stored one); a narrow view's match must
-    /// also pin the pose across its view ([`NARROW_MIN_CONSTRAINT_RATIO`]).
+    /// (as a place of the own map; the caller names a stored one). A narrow view that leaves a
+    /// direction free (a wall seen head-on) is put where the keyframe lies along it: the image
+    /// recognised that keyframe (or one the place was followed from), and the scan pins the
+    /// rest. Before, such views were refused, and a depth camera carried to a wall stayed lost
+    /// until it saw a corner (kidnap seed 4 at 10 Hz: 132, 51 and 260 frames).
     fn verify_place(
         &self,
         keyframes: &[Keyframe],
@@ -735,8 +741,19 @@ impl Session {
         guess: &Pose2,
         window: &SearchWindow,
     ) -> Option<Relocalisation> {
-        let m = verify(keyframes, centre, 2, query, guess, window, &self.verifier)?;
-        (!narrow || m.constraint_ratio() >= NARROW_MIN_CONSTRAINT_RATIO).then_some(Relocalisation {
+        let m = if narrow {
+            let anchor = keyframes.get(centre)?.pose;
+            neighbourhood_reference(
+                keyframes,
+                neighbourhood(centre, 2, keyframes.len()),
+                &self.verifier,
+            )?
+            .match_points_anchored(query, guess, window, &anchor)
+            .ok()?
+        } else {
+            verify(keyframes, centre, 2, query, guess, window, &self.verifier)?
+        };
+        Some(Relocalisation {
             reference: None,
             keyframe: centre,
             pose: m.pose,
@@ -934,6 +951,10 @@ impl Session {
         let mut events = Vec::new();
         let stamp = frame.stamp;
 
+        let wheels_still = match (frame.odometry, self.last_odometry) {
+            (Some(o), Some(prev)) => stood_still(&prev.between(&o.pose)),
+            _ => false,
+        };
         let (delta, visual_tracked) = self.motion_increment(&frame);
         timer.lap("odometry");
         if let Some(o) = frame.odometry {
@@ -1176,6 +1197,18 @@ impl Session {
                 judged = Some(0.0);
             }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
+            let carried = wheels_still
+                && self.last_view.as_ref().is_some_and(|before| {
+                    view_jumped(
+                        before,
+                        meas.as_ref().map(|m| &m.scan),
+                        frame.rgb.as_ref(),
+                        &self.config.kidnap,
+                    )
+                });
+            if kidnap_now.is_none() && carried {
+                kidnap_now = Some(KidnapCause::Carried);
+            }
             if let Some(m) = &meas
                 && kidnap_now.is_none()
             {
@@ -1357,6 +1390,10 @@ impl Session {
         self.trajectory
             .push(stamp, &self.pose, self.off_plane, anchor);
         self.last_stamp = Some(stamp);
+        self.last_view = Some(View {
+            scan: meas.map(|m| m.scan),
+            rgb: frame.rgb,
+        });
         self.frames += 1;
         self.events.extend(events.iter().cloned());
         timer.lap("output");
@@ -1673,5 +1710,58 @@ mod tests {
                 .any(|(_, e)| matches!(e, Event::TrackingResumed { .. }))
         );
         assert_eq!(status, TrackingStatus::Kidnapped);
+    }
+
+    /// The kidnap events of a robot that drives 20 frames through the room, then is carried
+    /// (the wheels stand still) to another spot of it, where it drives on.
+    fn carry_events(carry_scan_change: f64) -> Vec<(usize, KidnapCause)> {
+        let mut c = lidar_config();
+        c.kidnap.carry_scan_change = carry_scan_change;
+        let mut s = Session::new(c).unwrap();
+        let (mut odo, mut truth) = (Pose2::new(-2.0, 0.0, 0.0), Pose2::new(-2.0, 0.0, 0.0));
+        let mut causes = Vec::new();
+        for k in 0..30 {
+            if k == 20 {
+                truth = Pose2::new(4.0, 2.0, -2.0);
+            }
+            let r = s.process(frame(f64::from(k) * 0.1, &truth, &odo)).unwrap();
+            causes.extend(r.events.iter().filter_map(|e| match e {
+                Event::KidnapDetected { cause, .. } => Some((k as usize, *cause)),
+                _ => None,
+            }));
+            let step = Pose2::new(0.1, 0.0, 0.0);
+            truth = truth.compose(&step);
+            if k != 19 {
+                odo = odo.compose(&step);
+            }
+        }
+        causes
+    }
+
+    #[test]
+    fn a_carry_is_seen_on_its_frame_as_a_view_that_jumped_while_the_wheels_stood_still() {
+        assert_eq!(carry_events(0.5), [(20, KidnapCause::Carried)]);
+        // Without the cue, the scan's fit tells later, if at all.
+        assert!(
+            carry_events(0.0)
+                .iter()
+                .all(|&(k, c)| k > 20 && c != KidnapCause::Carried)
+        );
+    }
+
+    #[test]
+    fn a_robot_standing_still_is_never_taken_for_carried() {
+        let mut s = Session::new(lidar_config()).unwrap();
+        let still = Pose2::new(1.0, 0.5, 0.3);
+        for k in 0..30 {
+            let r = s
+                .process(frame(f64::from(k) * 0.1, &still, &still))
+                .unwrap();
+            assert!(
+                r.events
+                    .iter()
+                    .all(|e| !matches!(e, Event::KidnapDetected { .. }))
+            );
+        }
     }
 }

@@ -283,29 +283,14 @@ impl ScanReference {
         Self::new(&scan_points(scan, mount), cfg)
     }
 
-    /// Searches the window around `guess` for the pose of the query in the reference frame,
-    /// then refines it. The refinement is kept unless it agrees clearly worse than the search.
-    pub fn match_points(
+    /// The correlative search's best pose in the window around `guess`, and its response.
+    fn search(
         &self,
         query: &[[f64; 2]],
         guess: &Pose2,
         window: &SearchWindow,
-    ) -> Result<MatchResult, MatchError> {
-        let finite_window = [window.x_m, window.y_m, window.theta_rad]
-            .iter()
-            .all(|v| v.is_finite() && *v >= 0.0);
-        if !guess.is_finite() || !finite_window || window.theta_rad > std::f64::consts::PI {
-            return Err(MatchError::InvalidGuess);
-        }
-        let query: Vec<[f64; 2]> = query
-            .iter()
-            .filter(|p| p[0].is_finite() && p[1].is_finite())
-            .copied()
-            .collect();
-        if query.is_empty() {
-            return Err(MatchError::EmptyQuery);
-        }
-        let thin = voxel_thin(&query, self.cfg.voxel_m);
+    ) -> Result<(Pose2, f64), MatchError> {
+        let thin = voxel_thin(query, self.cfg.voxel_m);
         let theta_step = self
             .cfg
             .theta_step_rad
@@ -325,9 +310,69 @@ impl ScanReference {
                 },
             )
             .ok_or(MatchError::EmptyQuery)?;
-        let coarse_pose = Pose2::new(found.x, found.y, found.theta);
-        let mut result = self.refine_points(&query, &coarse_pose)?;
-        result.response = found.response;
+        Ok((Pose2::new(found.x, found.y, found.theta), found.response))
+    }
+
+    /// Searches the window around `guess` for the pose of the query in the reference frame,
+    /// then refines it. The refinement is kept unless it agrees clearly worse than the search.
+    pub fn match_points(
+        &self,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+        window: &SearchWindow,
+    ) -> Result<MatchResult, MatchError> {
+        self.match_inner(query, guess, window, None)
+    }
+
+    /// Like [`Self::match_points`], for a query that may leave a direction free (a narrow view
+    /// of one wall): where [`Self::match_points`] would find the alignment unconstrained, the
+    /// search's pose is refined with the weak directions held and moved along the weakest
+    /// translation to where `anchor` lies along it. It is then as good as the anchor (a
+    /// keyframe the image recognised) along the wall, and as good as the match across it.
+    pub fn match_points_anchored(
+        &self,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+        window: &SearchWindow,
+        anchor: &Pose2,
+    ) -> Result<MatchResult, MatchError> {
+        self.match_inner(query, guess, window, Some(anchor))
+    }
+
+    fn match_inner(
+        &self,
+        query: &[[f64; 2]],
+        guess: &Pose2,
+        window: &SearchWindow,
+        anchor: Option<&Pose2>,
+    ) -> Result<MatchResult, MatchError> {
+        let finite_window = [window.x_m, window.y_m, window.theta_rad]
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0);
+        let finite_anchor = anchor.is_none_or(Pose2::is_finite);
+        if !guess.is_finite()
+            || !finite_anchor
+            || !finite_window
+            || window.theta_rad > std::f64::consts::PI
+        {
+            return Err(MatchError::InvalidGuess);
+        }
+        let query: Vec<[f64; 2]> = query
+            .iter()
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+            .copied()
+            .collect();
+        if query.is_empty() {
+            return Err(MatchError::EmptyQuery);
+        }
+        let (coarse_pose, response) = self.search(&query, guess, window)?;
+        let mut result = match (self.refine_points(&query, &coarse_pose), anchor) {
+            (Err(MatchError::Unconstrained { .. }), Some(a)) => {
+                return self.anchored(&query, &coarse_pose, a);
+            }
+            (r, _) => r?,
+        };
+        result.response = response;
         let coarse_agree = agreeing(
             &self.neighbours,
             &query,
@@ -341,6 +386,38 @@ impl ScanReference {
             result.score = coarse_agree as f64 / query.len() as f64;
         }
         Ok(result)
+    }
+
+    /// `coarse` refined with the weak directions held, then moved along the weakest
+    /// translation to `anchor`'s place along it.
+    fn anchored(
+        &self,
+        query: &[[f64; 2]],
+        coarse: &Pose2,
+        anchor: &Pose2,
+    ) -> Result<MatchResult, MatchError> {
+        let held = self.refine_points_holding_weak(query, coarse)?;
+        let eigen = held
+            .information
+            .fixed_view::<2, 2>(0, 0)
+            .into_owned()
+            .symmetric_eigen();
+        let along = eigen
+            .eigenvectors
+            .column(eigen.eigenvalues.imin())
+            .into_owned();
+        let shift = along[0] * (anchor.x - held.pose.x) + along[1] * (anchor.y - held.pose.y);
+        let pose = Pose2::new(
+            held.pose.x + shift * along[0],
+            held.pose.y + shift * along[1],
+            held.pose.theta,
+        );
+        let agree = agreeing(&self.neighbours, query, &pose, self.cfg.agree_tolerance_m);
+        Ok(MatchResult {
+            pose,
+            score: agree as f64 / query.len() as f64,
+            ..held
+        })
     }
 
     /// Refines `guess` by Gauss-Newton only (no search), for a guess already within a few

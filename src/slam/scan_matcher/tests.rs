@@ -162,6 +162,63 @@ fn a_lone_wall_corrects_heading_and_distance_and_holds_the_guess_along_it() {
 }
 
 #[test]
+fn an_anchored_match_of_a_lone_wall_takes_the_anchor_along_it_and_the_scan_across_it() {
+    // A wall seen head-on from 1.1 m, searched from 0.2 m and 8° off: the search slides
+    // anywhere along the wall, so the anchor (where a recognised keyframe stands) decides there.
+    // The reference is the view from the origin, so its frame is the map's.
+    let walls = vec![([1.5, -20.0], [1.5, 20.0])];
+    let view = |p: &Pose2, seed| scan_room(&walls, p, 121, PI / 3.0, 4.0, 0.005, seed);
+    let cfg = ScanMatcherConfig::default();
+    let reference =
+        ScanReference::from_scan(&view(&Pose2::identity(), 1), &Pose2::identity(), &cfg).unwrap();
+    let truth = Pose2::new(0.4, 0.3, 0.05);
+    let q = scan_points(&view(&truth, 2), &Pose2::identity());
+    let guess = Pose2::new(0.2, 0.0, -0.09);
+    let window = SearchWindow::new(1.0, 15f64.to_radians());
+    assert!(matches!(
+        reference.match_points(&q, &guess, &window),
+        Err(MatchError::Unconstrained { .. })
+    ));
+    let anchor = Pose2::new(-0.6, 0.25, 0.0);
+    let r = reference
+        .match_points_anchored(&q, &guess, &window, &anchor)
+        .unwrap();
+    assert!((r.pose.y - anchor.y).abs() < 0.01, "along {}", r.pose.y);
+    assert!((r.pose.x - truth.x).abs() < 0.01, "across {}", r.pose.x);
+    let dtheta = wrap_angle(r.pose.theta - truth.theta).abs();
+    assert!(dtheta < 0.3f64.to_radians(), "{} deg", dtheta.to_degrees());
+    assert!(r.score > 0.9, "{}", r.score);
+    // A view that pins everything is matched as without an anchor.
+    let room = vec![
+        ([-3.0, -2.0], [3.0, -2.0]),
+        ([3.0, -2.0], [3.0, 2.0]),
+        ([3.0, 2.0], [-3.0, 2.0]),
+        ([-3.0, 2.0], [-3.0, -2.0]),
+    ];
+    let s = scan_room(&room, &Pose2::identity(), 361, 1.5 * PI, 10.0, 0.005, 1);
+    let inside = ScanReference::from_scan(&s, &Pose2::identity(), &cfg).unwrap();
+    let q = scan_points(
+        &scan_room(
+            &room,
+            &Pose2::new(0.2, 0.1, 0.05),
+            361,
+            1.5 * PI,
+            10.0,
+            0.005,
+            2,
+        ),
+        &Pose2::identity(),
+    );
+    let plain = inside
+        .match_points(&q, &Pose2::identity(), &window)
+        .unwrap();
+    let anchored = inside
+        .match_points_anchored(&q, &Pose2::identity(), &window, &anchor)
+        .unwrap();
+    assert_eq!(plain, anchored);
+}
+
+#[test]
 fn a_room_pins_every_direction() {
     // A 6 × 4 m room seen from inside: both axes and the heading are held.
     let walls = vec![
