@@ -49,11 +49,20 @@ pub fn scan_change(a: &Scan, b: &Scan) -> Option<f64> {
     (seen >= MIN_BEAMS).then(|| changed as f64 / seen as f64)
 }
 
-/// What one frame shows of itself, kept for the next frame's comparison.
+/// What a frame with a scan or an image showed, kept for the next such frame's comparison,
+/// with its wheel odometry (odometry-only frames may come in between).
 #[derive(Debug, Clone)]
 pub struct View {
     pub scan: Option<Scan>,
     pub rgb: Option<RgbImage>,
+    pub odometry: Option<Pose2>,
+}
+
+impl View {
+    /// Whether the wheels stood still from this view's frame to odometry pose `now`.
+    pub fn stood_still_until(&self, now: &Pose2) -> bool {
+        self.odometry.is_some_and(|o| stood_still(&o.between(now)))
+    }
 }
 
 /// Whether the view jumped from `before` to the frame of `scan` and `rgb` (to be asked only
@@ -152,6 +161,7 @@ mod tests {
         let view = |s: &Scan, i: Option<&RgbImage>| View {
             scan: Some(s.clone()),
             rgb: i.cloned(),
+            odometry: None,
         };
         // Scans alone.
         assert!(view_jumped(&view(&near, None), Some(&far), None, &cfg));
@@ -180,6 +190,7 @@ mod tests {
         let image_only = View {
             scan: None,
             rgb: Some(wide.clone()),
+            odometry: None,
         };
         assert!(view_jumped(&image_only, None, Some(&fine), &cfg));
         assert!(!view_jumped(&image_only, None, Some(&wide), &cfg));

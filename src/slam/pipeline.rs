@@ -1,7 +1,7 @@
 //! `Session::process(Frame) -> FrameResult`: the one entry point of the engine, used by the
 //! server, `dikslam run` and the tests alike.
 
-use super::carry::{View, stood_still, view_jumped};
+use super::carry::{View, view_jumped};
 use super::changes::{ChangeKind, ChangeRegion, ChangeTracker};
 use super::config::{ConfigError, OdometrySource, SessionConfig, SessionMode};
 use super::dynamic_grid::DynamicGrid;
@@ -951,10 +951,11 @@ impl Session {
         let mut events = Vec::new();
         let stamp = frame.stamp;
 
-        let wheels_still = match (frame.odometry, self.last_odometry) {
-            (Some(o), Some(prev)) => stood_still(&prev.between(&o.pose)),
-            _ => false,
-        };
+        let wheels_still = frame.odometry.is_some_and(|o| {
+            self.last_view
+                .as_ref()
+                .is_some_and(|v| v.stood_still_until(&o.pose))
+        });
         let (delta, visual_tracked) = self.motion_increment(&frame);
         timer.lap("odometry");
         if let Some(o) = frame.odometry {
@@ -1390,10 +1391,13 @@ impl Session {
         self.trajectory
             .push(stamp, &self.pose, self.off_plane, anchor);
         self.last_stamp = Some(stamp);
-        self.last_view = Some(View {
-            scan: meas.map(|m| m.scan),
-            rgb: frame.rgb,
-        });
+        if meas.is_some() || frame.rgb.is_some() {
+            self.last_view = Some(View {
+                scan: meas.map(|m| m.scan),
+                rgb: frame.rgb,
+                odometry: frame.odometry.map(|o| o.pose),
+            });
+        }
         self.frames += 1;
         self.events.extend(events.iter().cloned());
         timer.lap("output");
@@ -1714,7 +1718,7 @@ mod tests {
 
     /// The kidnap events of a robot that drives 20 frames through the room, then is carried
     /// (the wheels stand still) to another spot of it, where it drives on.
-    fn carry_events(carry_scan_change: f64) -> Vec<(usize, KidnapCause)> {
+    fn carry_events(carry_scan_change: f64, odometry_between: bool) -> Vec<(usize, KidnapCause)> {
         let mut c = lidar_config();
         c.kidnap.carry_scan_change = carry_scan_change;
         let mut s = Session::new(c).unwrap();
@@ -1723,6 +1727,11 @@ mod tests {
         for k in 0..30 {
             if k == 20 {
                 truth = Pose2::new(4.0, 2.0, -2.0);
+            }
+            if odometry_between && k > 0 {
+                let o = Odometry::new(odo.x, odo.y, odo.theta).unwrap();
+                s.process(Frame::odometry_only(f64::from(k) * 0.1 - 0.05, o).unwrap())
+                    .unwrap();
             }
             let r = s.process(frame(f64::from(k) * 0.1, &truth, &odo)).unwrap();
             causes.extend(r.events.iter().filter_map(|e| match e {
@@ -1740,10 +1749,12 @@ mod tests {
 
     #[test]
     fn a_carry_is_seen_on_its_frame_as_a_view_that_jumped_while_the_wheels_stood_still() {
-        assert_eq!(carry_events(0.5), [(20, KidnapCause::Carried)]);
+        assert_eq!(carry_events(0.5, false), [(20, KidnapCause::Carried)]);
+        // Odometry-only posts between the frames change nothing.
+        assert_eq!(carry_events(0.5, true), [(20, KidnapCause::Carried)]);
         // Without the cue, the scan's fit tells later, if at all.
         assert!(
-            carry_events(0.0)
+            carry_events(0.0, false)
                 .iter()
                 .all(|&(k, c)| k > 20 && c != KidnapCause::Carried)
         );
