@@ -11,12 +11,12 @@ use crate::vision::{Signature, SignatureConfig, sim_abs};
 const MIN_BEAMS: usize = 20;
 
 /// Wheel travel (m) within which the robot counts as standing still.
-pub const STILL_M: f64 = 0.01;
+const STILL_M: f64 = 0.01;
 /// Wheel turn (rad, 0.2°) within which the robot counts as standing still.
-pub const STILL_RAD: f64 = 0.2 * std::f64::consts::PI / 180.0;
+const STILL_RAD: f64 = 0.2 * std::f64::consts::PI / 180.0;
 
 /// Whether a wheel increment is a robot standing still.
-pub fn stood_still(wheel: &Pose2) -> bool {
+fn stood_still(wheel: &Pose2) -> bool {
     wheel.x.hypot(wheel.y) <= STILL_M && wheel.theta.abs() <= STILL_RAD
 }
 
@@ -67,7 +67,7 @@ impl View {
 }
 
 /// Whether the view jumped from `before` to the frame of `scan` and `rgb` (to be asked only
-/// when the wheels stood still): every cue both frames carry must agree (the scan changed by
+/// when the wheels stood still, [`View::stood_still_until`]): every cue both frames carry must agree (the scan changed by
 /// at least `cfg.carry_scan_change`; the images' signatures fell below `cfg.carry_max_sim`),
 /// and at least one cue must be there. The image is only looked at when the scan did not say
 /// no.

@@ -16,8 +16,7 @@ use super::mcl::{
 };
 use super::occupancy_map::OccupancyMap;
 use super::place_recognition::{
-    Candidate, PlaceIndex, looks_alike, neighbourhood, neighbourhood_reference, rank_signatures,
-    verify,
+    Candidate, PlaceIndex, looks_alike, rank_signatures, verify, verify_anchored,
 };
 use super::scan_descriptor::ScanDescriptor;
 use super::scan_matcher::{ScanMatcherConfig, SearchWindow, is_narrow, scan_points};
@@ -237,7 +236,7 @@ pub struct Session {
     visual: Option<RgbdOdometry>,
     /// The base pose RGB-D odometry gave on the last frame, in its own frame.
     last_visual: Option<Pose2>,
-    /// The previous frame's measurement scan and image, to see a carry's view jump.
+    /// The last frame with a scan or an image, to see a carry's view jump.
     last_view: Option<View>,
     /// The base's height and tilt from RGB-D odometry (level without it).
     off_plane: OffPlane,
@@ -741,18 +740,8 @@ impl Session {
         guess: &Pose2,
         window: &SearchWindow,
     ) -> Option<Relocalisation> {
-        let m = if narrow {
-            let anchor = keyframes.get(centre)?.pose;
-            neighbourhood_reference(
-                keyframes,
-                neighbourhood(centre, 2, keyframes.len()),
-                &self.verifier,
-            )?
-            .match_points_anchored(query, guess, window, &anchor)
-            .ok()?
-        } else {
-            verify(keyframes, centre, 2, query, guess, window, &self.verifier)?
-        };
+        let matched = if narrow { verify_anchored } else { verify };
+        let m = matched(keyframes, centre, 2, query, guess, window, &self.verifier)?;
         Some(Relocalisation {
             reference: None,
             keyframe: centre,
@@ -951,11 +940,6 @@ impl Session {
         let mut events = Vec::new();
         let stamp = frame.stamp;
 
-        let wheels_still = frame.odometry.is_some_and(|o| {
-            self.last_view
-                .as_ref()
-                .is_some_and(|v| v.stood_still_until(&o.pose))
-        });
         let (delta, visual_tracked) = self.motion_increment(&frame);
         timer.lap("odometry");
         if let Some(o) = frame.odometry {
@@ -1198,15 +1182,17 @@ impl Session {
                 judged = Some(0.0);
             }
             kidnap_now = self.kidnap.update(&self.config.kidnap, judged, odometry_ok);
-            let carried = wheels_still
-                && self.last_view.as_ref().is_some_and(|before| {
-                    view_jumped(
+            let carried = self.last_view.as_ref().is_some_and(|before| {
+                frame
+                    .odometry
+                    .is_some_and(|o| before.stood_still_until(&o.pose))
+                    && view_jumped(
                         before,
                         meas.as_ref().map(|m| &m.scan),
                         frame.rgb.as_ref(),
                         &self.config.kidnap,
                     )
-                });
+            });
             if kidnap_now.is_none() && carried {
                 kidnap_now = Some(KidnapCause::Carried);
             }

@@ -189,6 +189,25 @@ pub fn verify(
         .ok()
 }
 
+/// Like [`verify`], for a narrow view: an alignment that leaves a direction free (a wall seen
+/// head-on) is put where keyframe `centre` lies along it
+/// ([`ScanReference::match_points_anchored`]).
+pub fn verify_anchored(
+    keyframes: &[Keyframe],
+    centre: usize,
+    neighbours: usize,
+    query: &[[f64; 2]],
+    guess: &Pose2,
+    window: &SearchWindow,
+    cfg: &ScanMatcherConfig,
+) -> Option<MatchResult> {
+    let anchor = keyframes.get(centre)?.pose;
+    let range = neighbourhood(centre, neighbours, keyframes.len());
+    neighbourhood_reference(keyframes, range, cfg)?
+        .match_points_anchored(query, guess, window, &anchor)
+        .ok()
+}
+
 /// The indices of the keyframes within `neighbours` of `centre`, clipped to `len`.
 pub(crate) fn neighbourhood(centre: usize, neighbours: usize, len: usize) -> Range<usize> {
     centre.saturating_sub(neighbours)..(centre + neighbours + 1).min(len)

@@ -412,10 +412,9 @@ impl ScanReference {
             held.pose.y + shift * along[1],
             held.pose.theta,
         );
-        let agree = agreeing(&self.neighbours, query, &pose, self.cfg.agree_tolerance_m);
         Ok(MatchResult {
             pose,
-            score: agree as f64 / query.len() as f64,
+            score: self.score(query, &pose),
             ..held
         })
     }
