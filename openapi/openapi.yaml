@@ -933,7 +933,7 @@ components:
           type:
           - string
           - 'null'
-          description: 'Engine preset the `config` overrides: `dik` (default) or `baseline-mcl`.'
+          description: 'Engine preset the `config` overrides: `dik` (default), `baseline-mcl` or `depth-camera`.'
         reference_map_id:
           type:
           - string

@@ -128,7 +128,11 @@ fn noisy_light_costs_no_accuracy_and_raises_no_false_kidnap() {
 /// Issue 5's kidnap target: all three carries of `seed` detected within 5 frames and recovered
 /// within 30.
 fn assert_every_kidnap_is_handled(seed: u64, sensors: Sensors) {
-    let s = run(ScenarioKind::Kidnap, seed, "dik", sensors);
+    assert_every_kidnap_is_handled_by("dik", seed, sensors);
+}
+
+fn assert_every_kidnap_is_handled_by(preset: &str, seed: u64, sensors: Sensors) {
+    let s = run(ScenarioKind::Kidnap, seed, preset, sensors);
     let k = &s.kidnaps;
     assert_eq!(k.kidnaps, 3);
     assert_eq!(k.detected_in_time, 3, "{k:?}");
@@ -168,7 +172,11 @@ fn carries_along_a_corridor_and_to_the_maps_frontier_are_detected_in_time() {
 /// 120 s of the static route with `sensors` (a depth camera at 10 Hz) must stay within
 /// `max_ate_m` and raise no false kidnap.
 fn assert_static_depth_run(seed: u64, sensors: Sensors, max_ate_m: f64) {
-    let s = run(ScenarioKind::Static, seed, "dik", sensors);
+    assert_static_depth_run_by("dik", seed, sensors, max_ate_m);
+}
+
+fn assert_static_depth_run_by(preset: &str, seed: u64, sensors: Sensors, max_ate_m: f64) {
+    let s = run(ScenarioKind::Static, seed, preset, sensors);
     eprintln!("seed {seed}: ATE {:.3}, {:?}", s.ate_rmse_m, s.kidnaps);
     assert!(s.ate_rmse_m < max_ate_m, "ATE {}", s.ate_rmse_m);
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
@@ -196,6 +204,20 @@ fn a_depth_camera_with_wheels_maps_the_route_to_a_few_centimetres() {
 #[test]
 fn a_handheld_depth_camera_tracks_on_its_own_odometry() {
     assert_static_depth_run(3, Sensors::Handheld { duration_s: 120.0 }, 0.3);
+}
+
+/// The `depth-camera` preset (`baseline-mcl` with kidnap recovery) keeps what a depth camera
+/// alone needs: 120 s of seed 3 at 10 Hz in 0.015 m (`dikslam run`), and seed 4's three carries
+/// detected at once and recovered after 2, 4 and 2 frames.
+#[test]
+fn the_depth_camera_preset_tracks_and_recovers_from_every_kidnap() {
+    assert_static_depth_run_by(
+        "depth-camera",
+        3,
+        Sensors::RgbdOnly { duration_s: 120.0 },
+        0.05,
+    );
+    assert_every_kidnap_is_handled_by("depth-camera", 4, Sensors::RgbdOnlyAt1Hz);
 }
 
 fn assert_changes_found(seed: u64, sensors: Sensors, min_rate_percent: f64) {

@@ -26,7 +26,8 @@ pub struct RunArgs {
     /// auto, tum, carmen or sim.
     #[arg(long, default_value = "auto", value_parser = clap::value_parser!(Format))]
     format: Format,
-    /// dik (every stage) or baseline-mcl (the original Monte-Carlo localisation).
+    /// dik (every stage), baseline-mcl (the original Monte-Carlo localisation) or depth-camera
+    /// (baseline-mcl with kidnap recovery: steadier with a depth camera alone).
     #[arg(long, default_value = "dik")]
     preset: String,
     /// A session configuration file (TOML or JSON) overriding the preset.
