@@ -464,9 +464,9 @@ impl SessionConfig {
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
         match name {
             "dik" => Ok(Self::default()),
-            // A narrow view's loop closures, changing cells and collapsed-cloud mapping feed
-            // on each other: on the simulator's 10 Hz routes (25 static runs) every stage on
-            // gave a median ATE of 0.44 m (0.06-5.8), this 0.114 m.
+            // With a narrow view the extra stages cost together, none alone: on the
+            // simulator's 10 Hz routes (25 static runs) every stage on gave a median ATE of
+            // 0.44 m (0.06-5.8), this 0.114 m; one to three of them off, 0.29-0.48 m.
             "depth-camera" => Ok(Self {
                 stages: StageSwitches {
                     kidnap_recovery: true,
