@@ -933,7 +933,9 @@ components:
           type:
           - string
           - 'null'
-          description: 'Engine preset the `config` overrides: `dik` (default), `baseline-mcl` or `depth-camera`.'
+          description: |-
+            Engine preset the `config` overrides: `auto` (default: every stage with a lidar, those of
+            `depth-camera` when the first frame has no scan), `dik`, `baseline-mcl` or `depth-camera`.
         reference_map_id:
           type:
           - string

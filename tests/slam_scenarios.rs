@@ -10,7 +10,7 @@ use dikslam::eval::{
     score_scenario,
 };
 use dikslam::sim::{Scenario, ScenarioKind, SimOptions};
-use dikslam::slam::{Session, SessionConfig};
+use dikslam::slam::{Session, SessionConfig, StageSwitches};
 
 /// Which of the simulated robot's sensors a run feeds the session.
 #[derive(Clone, Copy, PartialEq)]
@@ -32,6 +32,16 @@ enum Sensors {
 }
 
 fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> ScenarioScore {
+    run_with_stages(kind, seed, preset, sensors).0
+}
+
+/// [`run`], and the stages the session ran with once its first frame settled them.
+fn run_with_stages(
+    kind: ScenarioKind,
+    seed: u64,
+    preset: &str,
+    sensors: Sensors,
+) -> (ScenarioScore, StageSwitches) {
     let opts = match sensors {
         Sensors::RgbdOnly { duration_s } | Sensors::Handheld { duration_s } => SimOptions {
             seed,
@@ -81,7 +91,7 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
         .collect();
     let kidnap_frames = sim.truth().kidnap_frames();
     let changed = sim.truth().changed_object_centres();
-    score_scenario(
+    let score = score_scenario(
         &ScenarioRun {
             base_truth: &Trajectory::from_planar(truth),
             base_estimate: &Trajectory::from_planar(session.trajectory()),
@@ -97,7 +107,8 @@ fn run(kind: ScenarioKind, seed: u64, preset: &str, sensors: Sensors) -> Scenari
             ..KidnapCriteria::default()
         },
     )
-    .unwrap()
+    .unwrap();
+    (score, session.config().stages)
 }
 
 #[test]
@@ -172,11 +183,7 @@ fn carries_along_a_corridor_and_to_the_maps_frontier_are_detected_in_time() {
 /// 120 s of the static route with `sensors` (a depth camera at 10 Hz) must stay within
 /// `max_ate_m` and raise no false kidnap.
 fn assert_static_depth_run(seed: u64, sensors: Sensors, max_ate_m: f64) {
-    assert_static_depth_run_by("dik", seed, sensors, max_ate_m);
-}
-
-fn assert_static_depth_run_by(preset: &str, seed: u64, sensors: Sensors, max_ate_m: f64) {
-    let s = run(ScenarioKind::Static, seed, preset, sensors);
+    let s = run(ScenarioKind::Static, seed, "dik", sensors);
     eprintln!("seed {seed}: ATE {:.3}, {:?}", s.ate_rmse_m, s.kidnaps);
     assert!(s.ate_rmse_m < max_ate_m, "ATE {}", s.ate_rmse_m);
     assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
@@ -206,18 +213,22 @@ fn a_handheld_depth_camera_tracks_on_its_own_odometry() {
     assert_static_depth_run(3, Sensors::Handheld { duration_s: 120.0 }, 0.3);
 }
 
-/// The `depth-camera` preset (`baseline-mcl` with kidnap recovery) keeps what a depth camera
-/// alone needs: 120 s of seed 3 at 10 Hz in 0.015 m (`dikslam run`), and seed 4's three carries
-/// detected at once and recovered after 2, 4 and 2 frames.
+/// The default preset, `auto`, runs the `depth-camera` stages (kidnap recovery only) when the
+/// first frame has no lidar scan. They keep what a depth camera alone needs: 120 s of seed 3 at
+/// 10 Hz in 0.015 m (`dikslam run`), and seed 4's three carries detected at once and recovered
+/// after 2, 4 and 2 frames.
 #[test]
-fn the_depth_camera_preset_tracks_and_recovers_from_every_kidnap() {
-    assert_static_depth_run_by(
-        "depth-camera",
+fn the_default_preset_runs_a_depth_camera_alone_with_its_stages_and_recovers_every_kidnap() {
+    let (s, stages) = run_with_stages(
+        ScenarioKind::Static,
         3,
+        "auto",
         Sensors::RgbdOnly { duration_s: 120.0 },
-        0.05,
     );
-    assert_every_kidnap_is_handled_by("depth-camera", 4, Sensors::RgbdOnlyAt1Hz);
+    assert_eq!(stages, StageSwitches::depth_camera());
+    assert!(s.ate_rmse_m < 0.05, "ATE {}", s.ate_rmse_m);
+    assert_eq!(s.kidnaps.false_alarms, 0, "{:?}", s.kidnaps);
+    assert_every_kidnap_is_handled_by("auto", 4, Sensors::RgbdOnlyAt1Hz);
 }
 
 fn assert_changes_found(seed: u64, sensors: Sensors, min_rate_percent: f64) {

@@ -26,9 +26,10 @@ pub struct RunArgs {
     /// auto, tum, carmen or sim.
     #[arg(long, default_value = "auto", value_parser = clap::value_parser!(Format))]
     format: Format,
-    /// dik (every stage), baseline-mcl (the original Monte-Carlo localisation) or depth-camera
+    /// auto (every stage with a lidar, depth-camera's with a depth camera alone), dik (every
+    /// stage), baseline-mcl (the original Monte-Carlo localisation) or depth-camera
     /// (baseline-mcl with kidnap recovery: steadier with a depth camera alone).
-    #[arg(long, default_value = "dik")]
+    #[arg(long, default_value = "auto")]
     preset: String,
     /// A session configuration file (TOML or JSON) overriding the preset.
     #[arg(long)]
@@ -263,6 +264,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut report = serde_json::Map::new();
     report.insert("dataset".into(), json!(args.dataset.display().to_string()));
     report.insert("preset".into(), json!(args.preset));
+    report.insert(
+        "stages".into(),
+        serde_json::to_value(session.config().stages)?,
+    );
     report.insert("frames".into(), json!(frames));
     report.insert("keyframes".into(), json!(session.keyframes().len()));
     // Real time is the recording's own length: a CARMEN log timed by its scan index (intel)

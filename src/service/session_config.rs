@@ -15,7 +15,7 @@ pub fn resolve(req: &CreateSession) -> Result<(SessionConfig, String), ApiError>
     if !MODES.contains(&mode.as_str()) {
         return Err(invalid("mode", format!("{mode:?} is not one of {MODES:?}")));
     }
-    let base = SessionConfig::preset(req.preset.as_deref().unwrap_or("dik"))
+    let base = SessionConfig::preset(req.preset.as_deref().unwrap_or("auto"))
         .map_err(|e| invalid("preset", e.reason))?;
     let mut merged = serde_json::to_value(&base).map_err(|e| invalid("config", e.to_string()))?;
     if let Some(overrides) = &req.config {

@@ -109,7 +109,8 @@ pub struct CreateSession {
     /// stored map, map anew if none matches).
     pub mode: Option<String>,
     pub reference_map_id: Option<String>,
-    /// Engine preset the `config` overrides: `dik` (default), `baseline-mcl` or `depth-camera`.
+    /// Engine preset the `config` overrides: `auto` (default: every stage with a lidar, those of
+    /// `depth-camera` when the first frame has no scan), `dik`, `baseline-mcl` or `depth-camera`.
     pub preset: Option<String>,
     /// Overrides of the engine configuration (sensors, seed, stage switches and parameters), as
     /// in `GET /v1/sessions/{id}`'s `config`; unknown keys are refused.

@@ -326,6 +326,9 @@ pub struct StageSwitches {
     pub loop_closure: bool,
     /// Scan-to-map refinement of the MCL estimate.
     pub scan_refinement: bool,
+    /// Decide at the session's first measured frame: without a lidar scan (a depth camera
+    /// alone), keep only the stages of [`StageSwitches::depth_camera`].
+    pub depth_camera_auto: bool,
 }
 
 impl Default for StageSwitches {
@@ -336,6 +339,45 @@ impl Default for StageSwitches {
             kidnap_recovery: true,
             loop_closure: true,
             scan_refinement: true,
+            depth_camera_auto: true,
+        }
+    }
+}
+
+impl StageSwitches {
+    /// Every stage off: the thesis' original Monte-Carlo localisation.
+    pub fn baseline() -> Self {
+        Self {
+            filters: false,
+            dynamic_cells: false,
+            kidnap_recovery: false,
+            loop_closure: false,
+            scan_refinement: false,
+            depth_camera_auto: false,
+        }
+    }
+
+    /// The stages that suit a depth camera alone: kidnap recovery only. With a narrow view the
+    /// others cost together, none alone: on the simulator's routes (25 static runs at 10 Hz)
+    /// every stage on gave a median ATE of 0.44 m (0.06-5.8), these 0.114 m; one to three of
+    /// the others off, 0.29-0.48 m.
+    pub fn depth_camera() -> Self {
+        Self {
+            kidnap_recovery: true,
+            ..Self::baseline()
+        }
+    }
+
+    /// Those of these stages a depth camera alone keeps (the rule is then settled).
+    pub fn for_depth_camera(self) -> Self {
+        let d = Self::depth_camera();
+        Self {
+            filters: self.filters && d.filters,
+            dynamic_cells: self.dynamic_cells && d.dynamic_cells,
+            kidnap_recovery: self.kidnap_recovery && d.kidnap_recovery,
+            loop_closure: self.loop_closure && d.loop_closure,
+            scan_refinement: self.scan_refinement && d.scan_refinement,
+            depth_camera_auto: false,
         }
     }
 }
@@ -457,37 +499,32 @@ fn fraction(field: &str, v: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// The names [`SessionConfig::preset`] knows.
+pub const PRESETS: [&str; 4] = ["auto", "dik", "baseline-mcl", "depth-camera"];
+
 impl SessionConfig {
-    /// A named preset: `dik` (every stage on), `baseline-mcl` (the thesis' original
-    /// Monte-Carlo: no filters, no dynamic cells, no kidnap recovery, no loop closure) or
-    /// `depth-camera` (`baseline-mcl` with kidnap recovery, for a depth camera alone).
+    /// A named preset: `auto` (the default: every stage with a lidar, the `depth-camera` stages
+    /// with a depth camera alone), `dik` (every stage, whatever the sensors), `baseline-mcl`
+    /// (the thesis' original Monte-Carlo: no filters, no dynamic cells, no kidnap recovery, no
+    /// loop closure) or `depth-camera` (`baseline-mcl` with kidnap recovery).
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        let with = |stages| Self {
+            stages,
+            ..Self::default()
+        };
         match name {
-            "dik" => Ok(Self::default()),
-            // With a narrow view the extra stages cost together, none alone: on the
-            // simulator's 10 Hz routes (25 static runs) every stage on gave a median ATE of
-            // 0.44 m (0.06-5.8), this 0.114 m; one to three of them off, 0.29-0.48 m.
-            "depth-camera" => Ok(Self {
-                stages: StageSwitches {
-                    kidnap_recovery: true,
-                    ..Self::preset("baseline-mcl")?.stages
-                },
-                ..Self::default()
-            }),
-            "baseline-mcl" => Ok(Self {
-                stages: StageSwitches {
-                    filters: false,
-                    dynamic_cells: false,
-                    kidnap_recovery: false,
-                    loop_closure: false,
-                    scan_refinement: false,
-                },
-                ..Self::default()
-            }),
+            "auto" => Ok(Self::default()),
+            "dik" => Ok(with(StageSwitches {
+                depth_camera_auto: false,
+                ..StageSwitches::default()
+            })),
+            "depth-camera" => Ok(with(StageSwitches::depth_camera())),
+            "baseline-mcl" => Ok(with(StageSwitches::baseline())),
             other => Err(bad(
                 "preset",
                 &format!(
-                    "unknown preset {other:?}, expected \"dik\", \"baseline-mcl\" or \"depth-camera\""
+                    "unknown preset {other:?}, expected one of {}",
+                    PRESETS.map(|p| format!("{p:?}")).join(", ")
                 ),
             )),
         }
@@ -672,7 +709,28 @@ mod tests {
                 ..base.stages
             }
         );
-        assert_eq!(SessionConfig::preset("nope").unwrap_err().field, "preset");
+        let auto = SessionConfig::preset("auto").unwrap();
+        assert_eq!(auto.stages, SessionConfig::default().stages);
+        assert_eq!(
+            auto.stages,
+            StageSwitches {
+                depth_camera_auto: true,
+                ..dik.stages
+            }
+        );
+        assert!(!dik.stages.depth_camera_auto && !depth.stages.depth_camera_auto);
+        assert_eq!(auto.stages.for_depth_camera(), depth.stages);
+        assert_eq!(base.stages.for_depth_camera(), base.stages);
+        for name in PRESETS {
+            SessionConfig::preset(name).unwrap();
+        }
+        let unknown = SessionConfig::preset("nope").unwrap_err();
+        assert_eq!(unknown.field, "preset");
+        assert!(
+            unknown.reason.contains("\"depth-camera\""),
+            "{}",
+            unknown.reason
+        );
     }
 
     #[test]

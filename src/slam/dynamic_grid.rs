@@ -174,6 +174,16 @@ impl DynamicGrid {
         }
     }
 
+    /// Turns the cells' state transitions on or off from the next update on.
+    pub fn set_dynamic(&mut self, dynamic: bool) {
+        self.dynamic = dynamic;
+    }
+
+    /// Whether cells transition between states (§8) or stay a static Bayes grid.
+    pub fn is_dynamic(&self) -> bool {
+        self.dynamic
+    }
+
     /// Starts recording the cells whose state settles, for [`DynamicGrid::take_settled`].
     pub fn record_settled(&mut self) {
         self.settled.get_or_insert_with(Vec::new);

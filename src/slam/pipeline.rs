@@ -933,9 +933,24 @@ impl Session {
         Some(event)
     }
 
+    /// `stages.depth_camera_auto`: the first frame with a measurement settles the stages, and
+    /// without a lidar scan (a depth camera alone) keeps only those that suit a narrow view.
+    fn settle_stages(&mut self, frame: &Frame) {
+        if !self.config.stages.depth_camera_auto || (frame.scan.is_none() && frame.depth.is_none())
+        {
+            return;
+        }
+        self.config.stages.depth_camera_auto = false;
+        if frame.scan.is_none() {
+            self.config.stages = self.config.stages.for_depth_camera();
+            self.grid.set_dynamic(self.config.stages.dynamic_cells);
+        }
+    }
+
     /// Processes one frame. Frames must come in time order; a refused frame changes nothing.
     pub fn process(&mut self, frame: Frame) -> Result<FrameResult, SlamError> {
         validate_frame(&frame, self.last_stamp)?;
+        self.settle_stages(&frame);
         let mut timer = Timer::new();
         let mut events = Vec::new();
         let stamp = frame.stamp;
@@ -1429,7 +1444,7 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensors::{LidarConfig, Odometry};
+    use crate::sensors::{DepthImage, LidarConfig, Odometry};
 
     fn lidar_config() -> SessionConfig {
         let mut c = SessionConfig::default();
@@ -1557,6 +1572,54 @@ mod tests {
         // Built on the first frame, rebuilt on the second (the first scan flipped its cells),
         // then every third.
         assert_eq!(ages, [0, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1]);
+    }
+
+    #[test]
+    fn the_first_measured_frame_settles_the_stages_by_its_sensor() {
+        let still = Pose2::identity();
+        let mut with_lidar = Session::new(lidar_config()).unwrap();
+        with_lidar.process(frame(1.0, &still, &still)).unwrap();
+        assert_eq!(
+            with_lidar.config().stages,
+            SessionConfig::preset("dik").unwrap().stages
+        );
+
+        let mut depth_alone = Session::new(lidar_config()).unwrap();
+        let odometry_only = Frame {
+            scan: None,
+            ..frame(1.0, &still, &still)
+        };
+        depth_alone.process(odometry_only).unwrap();
+        assert!(
+            depth_alone.config().stages.depth_camera_auto,
+            "no measurement yet"
+        );
+        let c = depth_alone.config().sensors.camera;
+        let wall_2m = (2.0 * depth_alone.config().sensors.depth_scale) as u16;
+        let depth = DepthImage::new(
+            c.width,
+            c.height,
+            vec![wall_2m; (c.width * c.height) as usize],
+            depth_alone.config().sensors.depth_scale,
+        )
+        .unwrap();
+        let depth_frame = Frame {
+            scan: None,
+            depth: Some(depth),
+            ..frame(2.0, &still, &still)
+        };
+        depth_alone.process(depth_frame).unwrap();
+        assert_eq!(
+            depth_alone.config().stages,
+            SessionConfig::preset("depth-camera").unwrap().stages
+        );
+        assert!(with_lidar.grid().is_dynamic() && !depth_alone.grid().is_dynamic());
+        // Settled once: a later lidar scan changes nothing.
+        depth_alone.process(frame(3.0, &still, &still)).unwrap();
+        assert_eq!(
+            depth_alone.config().stages,
+            SessionConfig::preset("depth-camera").unwrap().stages
+        );
     }
 
     #[test]
