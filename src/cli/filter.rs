@@ -1,4 +1,4 @@
-//! `dikslam filter IN.png -o OUT.png [--masks DIR] [--json]`: run the shadow and highlight
+//! `dikslam filter IN.png -o OUT.png [--masks DIR] [--json] [--local-highlights]`: run the shadow and highlight
 //! filters on one image, so a user can see what they do to their own camera's frames.
 
 use std::path::PathBuf;
@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use dikslam::sensors::decode_rgb;
-use dikslam::vision::filters::{FilterConfig, filter_frame};
+use dikslam::vision::filters::{FilterConfig, HighlightConfig, filter_frame};
 
 #[derive(Args)]
 pub struct FilterArgs {
@@ -27,6 +27,11 @@ pub struct FilterArgs {
     /// Skip the highlight filter.
     #[arg(long)]
     no_highlight: bool,
+    /// Find highlights by the local test (white, soft-edged lobes above the local background)
+    /// instead of §4's global threshold: far better masks in the simulator, but they cost its
+    /// place recognition recall, so the engine does not use it.
+    #[arg(long)]
+    local_highlights: bool,
 }
 
 pub fn run(args: FilterArgs) -> anyhow::Result<()> {
@@ -36,6 +41,10 @@ pub fn run(args: FilterArgs) -> anyhow::Result<()> {
     let cfg = FilterConfig {
         shadow_enabled: !args.no_shadow,
         highlight_enabled: !args.no_highlight,
+        highlight: HighlightConfig {
+            local: args.local_highlights,
+            ..HighlightConfig::default()
+        },
         ..FilterConfig::default()
     };
     let start = std::time::Instant::now();

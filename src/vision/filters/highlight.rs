@@ -1,16 +1,17 @@
 //! Highlight (specular) filter (§4): dark channel (3×3 min of the min channel), valley-emphasis
 //! threshold with a floor and a maximum area, then specular-to-diffuse with the maximum diffuse
 //! chromaticity propagated from neighbouring diffuse pixels, or the offset fallback.
-//! Beyond §4 (`local`, off by default): candidates are where the dark channel rises `local_delta`
-//! above its opening (a local background), and a candidate component is kept only if its mean
-//! exceeds its ring's by a near-equal positive amount in every channel, as white light adds.
+//! Beyond §4 (`local`, off by default): a pixel is a candidate where every channel rises
+//! `local_delta` above its local background (a grey opening) by nearly the same amount, as added
+//! white light does; a candidate component stays if its edge is soft, as a reflection's lobe is,
+//! and not a step, as a lamp, a sun patch or a wall's edge is, and if it peaks inside rather than
+//! lying flat, as a lamp's diffuse pool on a matte floor does.
 
 use serde::{Deserialize, Serialize};
 
 use super::bands::{Bands, for_each_band_mut, map_bands};
 use super::components::{Labels, label_8};
 use super::morphology::dilate3;
-use super::shadow::ring_labels;
 use super::threshold::valley_emphasis;
 use super::{FilterError, Mask};
 use crate::sensors::RgbImage;
@@ -25,20 +26,25 @@ pub struct HighlightConfig {
     pub dark_px: u8,
     pub sat_px: u8,
     pub eps_lambda: f64,
-    /// Local test instead of §4's global threshold. Off by default: in the simulator it finds
-    /// 9 % of the highlights (IoU 0.07) but costs place recognition 1.7 points of recall@1,
-    /// and it takes 8.6 ms at 640×480 against §4's 0.5 ms.
+    /// Local test instead of §4's global threshold (see the module doc). Off by default: in the
+    /// simulator its masks reach IoU 0.49-0.54 (§4's finds none), but removing the lamps'
+    /// highlights costs place recognition 1.5 points of recall@1.
     pub local: bool,
-    /// Radius (px) of the dark channel's opening that serves as the local background.
+    /// Radius of the local background's opening, in pixels at 320 px width (scaled with the
+    /// image, as are the other pixel sizes of the local test).
     pub local_radius_px: usize,
-    /// Smallest rise (grey levels) of the dark channel above its local background.
+    /// Smallest rise (grey levels) of the weakest channel above its local background.
     pub local_delta: u8,
-    /// Smallest mean rise of a component over its ring in its weakest channel.
-    pub min_ring_delta: f64,
-    /// Largest (max − min) of the per-channel rises over the ring, as a fraction of the max.
+    /// Largest (max − min) of the per-channel rises, as a fraction of the max.
     pub max_delta_spread: f64,
-    /// Fewest ring pixels a component needs to be judged.
-    pub min_ring_px: usize,
+    /// Largest median gradient (grey levels per pixel at 320 px width) of the min channel on a
+    /// component's edge.
+    pub max_edge_gradient: f64,
+    /// Smallest median gradient (grey levels per pixel at 320 px width) of the min channel
+    /// inside a component: a reflection's lobe peaks, a lamp's diffuse pool is flat.
+    pub min_inside_gradient: f64,
+    /// Fewest pixels (at 320 × 240) a kept component has.
+    pub min_component_px: usize,
 }
 
 impl Default for HighlightConfig {
@@ -51,11 +57,12 @@ impl Default for HighlightConfig {
             sat_px: 250,
             eps_lambda: 0.03,
             local: false,
-            local_radius_px: 32,
-            local_delta: 30,
-            min_ring_delta: 35.0,
-            max_delta_spread: 0.3,
-            min_ring_px: 8,
+            local_radius_px: 48,
+            local_delta: 50,
+            max_delta_spread: 0.35,
+            max_edge_gradient: 3.0,
+            min_inside_gradient: 1.0,
+            min_component_px: 30,
         }
     }
 }
@@ -79,6 +86,14 @@ impl HighlightConfig {
         if !(0.0..=1.0).contains(&self.max_delta_spread) {
             return bad("max_delta_spread", "must be in [0, 1]");
         }
+        for (f, v) in [
+            ("max_edge_gradient", self.max_edge_gradient),
+            ("min_inside_gradient", self.min_inside_gradient),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return bad(f, "must be finite and non-negative");
+            }
+        }
         Ok(())
     }
 }
@@ -91,7 +106,7 @@ pub enum HighlightVerdict {
     NoThreshold,
     BelowFloor,
     MaskTooLarge,
-    /// Local test: no candidate component rose over its ring like a white highlight.
+    /// Local test: no candidate component rose like white light with a soft edge.
     NoneKept,
 }
 
@@ -152,29 +167,29 @@ pub fn min_filter_1d(src: &[u8], r: usize, out: &mut [u8], g: &mut Vec<u8>, hbuf
         return;
     }
     let k = 2 * r + 1;
-    // Pad with 255 on both sides so clipped windows are plain windows.
-    let m = n + 2 * r;
-    let blocks = m.div_ceil(k) * k;
+    // Pad with 255 on both sides so clipped windows are plain windows; `g` holds the padded
+    // row, then the running minima from each block's start, `hbuf` those from its end.
+    let blocks = (n + 2 * r).div_ceil(k) * k;
     g.clear();
     g.resize(blocks, 255);
+    g[r..r + n].copy_from_slice(src);
     hbuf.clear();
-    hbuf.resize(blocks, 255);
-    let at = |i: usize| if i >= r && i - r < n { src[i - r] } else { 255 };
-    for b in (0..blocks).step_by(k) {
-        let mut acc = 255u8;
-        for (i, gi) in g[b..b + k].iter_mut().enumerate() {
-            acc = acc.min(at(b + i));
-            *gi = acc;
+    hbuf.extend_from_slice(g);
+    for (gb, hb) in g.chunks_exact_mut(k).zip(hbuf.chunks_exact_mut(k)) {
+        for i in 1..k {
+            gb[i] = gb[i].min(gb[i - 1]);
         }
-        let mut acc = 255u8;
-        for (i, hi) in hbuf[b..b + k].iter_mut().enumerate().rev() {
-            acc = acc.min(at(b + i));
-            *hi = acc;
+        for i in (0..k - 1).rev() {
+            hb[i] = hb[i].min(hb[i + 1]);
         }
     }
     // Window of padded positions [x, x + k − 1] for output x.
-    for (x, o) in out[..n].iter_mut().enumerate() {
-        *o = hbuf[x].min(g[x + k - 1]);
+    for ((o, &a), &b) in out[..n]
+        .iter_mut()
+        .zip(&hbuf[..n])
+        .zip(&g[k - 1..k - 1 + n])
+    {
+        *o = a.min(b);
     }
 }
 
@@ -197,13 +212,12 @@ pub fn highlight_filter(
     cfg.validate()?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let raw = img.as_raw();
-    let dark = dark_channel(raw, w, h, cfg.patch_radius_px, bands);
     let (found, mut report) = if cfg.local {
-        local_mask(raw, &dark, w, h, cfg, bands)
+        local_mask(raw, w, h, cfg, bands)
     } else {
+        let dark = dark_channel(raw, w, h, cfg.patch_radius_px, bands);
         global_mask(&dark, w, h, cfg, bands)
     };
-    drop(dark);
     let Some((mask, labels)) = found else {
         return Ok(HighlightOutput {
             image: img.clone(),
@@ -394,109 +408,190 @@ fn global_mask(
     (Some((mask, labels)), report)
 }
 
-/// Local test: candidates rise `local_delta` over the dark channel's opening (dilated back by
-/// r_p); a component stays if its rise over its ring is white (see [`white_rise`]).
+/// Local test (see the module doc). It runs on a copy shrunk by an integer factor to about
+/// [`LOCAL_REFERENCE_WIDTH_PX`] wide (box means), and the kept mask is scaled back.
 fn local_mask(
     raw: &[u8],
-    dark: &[u8],
     w: usize,
     h: usize,
     cfg: &HighlightConfig,
     bands: Bands,
 ) -> (Found, HighlightReport) {
-    // Close the dark channel first, so grout lines and thin dark edges do not split a highlight
-    // or pull the background down.
-    let closed = closing(dark, w, h, CLOSE_RADIUS_PX, bands);
-    let bg = coarse_opening(&closed, w, h, cfg.local_radius_px);
-    let delta = u16::from(cfg.local_delta);
-    let mut mask: Vec<u8> = closed
-        .iter()
-        .zip(&bg)
-        .map(|(&d, &b)| u8::from(u16::from(d) >= u16::from(b) + delta))
-        .collect();
-    drop(bg);
-    mask = dilate_back(mask, w, h, cfg, bands);
-    let mut labels = label_8(&mask, w, h, bands);
-    let all = vec![true; labels.count + 1];
-    let (ring, _) = ring_labels(&mask, &labels, &all, w, h, RING_GAP_PX, RING_WIDTH_PX);
-    let comp = label_sums(raw, &labels.labels, w, h, labels.count, cfg.sat_px, bands);
-    let ring_s = label_sums(raw, &ring, w, h, labels.count, cfg.sat_px, bands);
-    let keep: Vec<bool> = comp
-        .iter()
-        .zip(&ring_s)
-        .map(|(c, r)| white_rise(c, r, cfg))
-        .collect();
-    for (m, l) in mask.iter_mut().zip(labels.labels.iter_mut()) {
-        if !keep[*l as usize] {
-            *m = 0;
-            *l = 0;
+    let n = w * h;
+    let f = ((w as f64 / LOCAL_REFERENCE_WIDTH_PX).round() as usize).max(1);
+    let (sw, sh) = (w / f, h / f);
+    let mask = if f == 1 || sw == 0 || sh == 0 {
+        local_kept(raw, w, h, cfg, bands)
+    } else {
+        let small = local_kept(&shrink(raw, w, sw, sh, f), sw, sh, cfg, bands);
+        let mut mask = vec![0u8; n];
+        for (v, row) in mask.chunks_exact_mut(w).enumerate() {
+            let src = &small[(v / f).min(sh - 1) * sw..][..sw];
+            for (chunk, &m) in row
+                .chunks_mut(f)
+                .zip(src.iter().chain(std::iter::repeat(&src[sw - 1])))
+            {
+                chunk.fill(m);
+            }
         }
-    }
+        mask
+    };
+    let labels = label_8(&mask, w, h, bands);
     let masked = mask.iter().filter(|&&m| m != 0).count();
     let verdict = if masked == 0 {
         HighlightVerdict::NoneKept
-    } else if masked as f64 > cfg.max_mask_frac * (w * h) as f64 {
+    } else if masked as f64 > cfg.max_mask_frac * n as f64 {
         HighlightVerdict::MaskTooLarge
     } else {
         HighlightVerdict::Highlights
     };
     let mut report = blank_report(None, None, verdict);
-    report.components = keep[1..].iter().filter(|&&k| k).count();
+    report.components = labels.count;
     let found = (verdict == HighlightVerdict::Highlights).then_some((mask, labels));
     (found, report)
 }
 
-/// BFS depth of a component's ring: pixels at gap < d ≤ gap + width from it.
-const RING_GAP_PX: usize = 1;
-const RING_WIDTH_PX: usize = 3;
-
-/// Exact per-label pixel count, channel sums and clipped count: `[n, ΣR, ΣG, ΣB, n_sat]`.
-fn label_sums(
-    raw: &[u8],
-    labels: &[u32],
-    w: usize,
-    h: usize,
-    count: usize,
-    sat: u8,
-    bands: Bands,
-) -> Vec<[u64; 5]> {
-    let parts = map_bands(h, bands, |rows| {
-        let mut s = vec![[0u64; 5]; count + 1];
-        for p in rows.start * w..rows.end * w {
-            let l = labels[p] as usize;
-            if l != 0 {
-                let px = &raw[p * 3..p * 3 + 3];
-                s[l][0] += 1;
+/// The `sw`×`sh` image of the means of `f`×`f` blocks of RGB image `raw` (`w` wide).
+fn shrink(raw: &[u8], w: usize, sw: usize, sh: usize, f: usize) -> Vec<u8> {
+    let mut out = vec![0u8; sw * sh * 3];
+    let half = (f * f / 2) as u32;
+    for (q, o) in out.chunks_exact_mut(3).enumerate() {
+        let (su, sv) = (q % sw, q / sw);
+        let mut sum = [0u32; 3];
+        for v in sv * f..(sv + 1) * f {
+            for px in raw[(v * w + su * f) * 3..(v * w + (su + 1) * f) * 3].chunks_exact(3) {
                 for c in 0..3 {
-                    s[l][c + 1] += u64::from(px[c]);
+                    sum[c] += u32::from(px[c]);
                 }
-                s[l][4] += u64::from(px.iter().any(|&c| c >= sat));
             }
         }
-        s
-    });
-    let mut total = vec![[0u64; 5]; count + 1];
-    for part in &parts {
-        for (t, x) in total.iter_mut().zip(part) {
-            for k in 0..5 {
-                t[k] += x[k];
-            }
+        for c in 0..3 {
+            o[c] = ((sum[c] + half) / (f * f) as u32) as u8;
         }
     }
-    total
+    out
 }
 
-/// Whether a component (sums `comp`) rises over its ring (sums `ring`) like added white light:
-/// every channel by at least `min_ring_delta`, and the rises nearly equal (`max_delta_spread`).
-fn white_rise(comp: &[u64; 5], ring: &[u64; 5], cfg: &HighlightConfig) -> bool {
-    if comp[0] == 0 || (ring[0] as usize) < cfg.min_ring_px.max(1) {
-        return false;
+/// The local test's kept mask (0/1) of a `w`×`h` RGB image, its sizes scaled from 320 px width.
+fn local_kept(raw: &[u8], w: usize, h: usize, cfg: &HighlightConfig, bands: Bands) -> Vec<u8> {
+    let n = w * h;
+    let scale = w as f64 / LOCAL_REFERENCE_WIDTH_PX;
+    let scaled = |px: usize| ((px as f64 * scale).round() as usize).max(1);
+    // Close each channel first, so grout lines and thin dark edges neither split a highlight
+    // nor pull the background down.
+    let closed: [Vec<u8>; 3] = [0, 1, 2].map(|c| {
+        let plane: Vec<u8> = raw.iter().skip(c).step_by(3).copied().collect();
+        closing(&plane, w, h, scaled(CLOSE_RADIUS_PX), bands)
+    });
+    let rise: [Vec<i16>; 3] = [0, 1, 2].map(|c| {
+        let bg = coarse_opening(&closed[c], w, h, scaled(cfg.local_radius_px));
+        closed[c]
+            .iter()
+            .zip(&bg)
+            .map(|(&x, &b)| i16::from(x) - i16::from(b))
+            .collect()
+    });
+    let delta = i16::from(cfg.local_delta);
+    let mask: Vec<u8> = (0..n)
+        .map(|p| {
+            let d = [rise[0][p], rise[1][p], rise[2][p]];
+            let (lo, hi) = (d[0].min(d[1]).min(d[2]), d[0].max(d[1]).max(d[2]));
+            u8::from(lo >= delta && f64::from(hi - lo) <= cfg.max_delta_spread * f64::from(hi))
+        })
+        .collect();
+    drop(rise);
+    let min_channel: Vec<u8> = (0..n)
+        .map(|p| closed[0][p].min(closed[1][p]).min(closed[2][p]))
+        .collect();
+    drop(closed);
+    let labels = label_8(&mask, w, h, bands);
+    let near = dilate3(&mask, w, h, bands);
+    let (edges, insides) = component_gradients(&labels, &near, &min_channel);
+    let min_px = (cfg.min_component_px as f64 * scale * scale).round() as usize;
+    let (max_edge, min_inside) = (
+        cfg.max_edge_gradient / scale,
+        cfg.min_inside_gradient / scale,
+    );
+    let keep: Vec<bool> = edges
+        .into_iter()
+        .zip(insides)
+        .enumerate()
+        .map(|(l, (mut edge, mut inside))| {
+            l != 0
+                && inside.len() >= min_px
+                && median_f32(&mut edge) <= max_edge
+                && median_f32(&mut inside) >= min_inside
+        })
+        .collect();
+    mask.iter()
+        .zip(&labels.labels)
+        .map(|(&m, &l)| m & u8::from(keep[l as usize]))
+        .collect()
+}
+
+/// Image width at which the local test's pixel sizes and gradient are given.
+const LOCAL_REFERENCE_WIDTH_PX: f64 = 320.0;
+
+/// The Sobel gradient magnitudes (grey levels per pixel) of `img` per component: on its edge
+/// (the pixels whose 3×3 neighbourhood, the outside of the image counting as background, holds
+/// the component and something else) and on its own pixels. Only pixels where `near` (the
+/// mask's 3×3 dilation) is set can be either. Index 0 (background) stays empty.
+fn component_gradients(labels: &Labels, near: &[u8], img: &[u8]) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
+    let (w, h) = (labels.width, labels.height);
+    let mut edge = vec![Vec::new(); labels.count + 1];
+    let mut inside = vec![Vec::new(); labels.count + 1];
+    let at = |u: usize, v: usize| f32::from(img[v * w + u]);
+    let mut seen = [0u32; 9];
+    for v in 0..h {
+        for u in 0..w {
+            if near[v * w + u] == 0 {
+                continue;
+            }
+            let mut k = 0;
+            for y in [v.wrapping_sub(1), v, v + 1] {
+                for x in [u.wrapping_sub(1), u, u + 1] {
+                    // wrapping_sub(1) of 0 is past the end as well: both read as outside.
+                    seen[k] = if x < w && y < h {
+                        labels.labels[y * w + x]
+                    } else {
+                        0
+                    };
+                    k += 1;
+                }
+            }
+            let own = seen[4];
+            let uniform = seen.iter().all(|&l| l == own);
+            let (ul, ur) = (u.saturating_sub(1), (u + 1).min(w - 1));
+            let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
+            let gx = (at(ur, vu) + 2.0 * at(ur, v) + at(ur, vd))
+                - (at(ul, vu) + 2.0 * at(ul, v) + at(ul, vd));
+            let gy = (at(ul, vd) + 2.0 * at(u, vd) + at(ur, vd))
+                - (at(ul, vu) + 2.0 * at(u, vu) + at(ur, vu));
+            let g = (gx * gx + gy * gy).sqrt() / 8.0;
+            if own != 0 {
+                inside[own as usize].push(g);
+            }
+            if uniform {
+                continue;
+            }
+            for (i, &l) in seen.iter().enumerate() {
+                if l != 0 && !seen[..i].contains(&l) {
+                    edge[l as usize].push(g);
+                }
+            }
+        }
     }
-    let d = [1, 2, 3].map(|c| comp[c] as f64 / comp[0] as f64 - ring[c] as f64 / ring[0] as f64);
-    let (lo, hi) = (d[0].min(d[1]).min(d[2]), d[0].max(d[1]).max(d[2]));
-    let white = lo >= cfg.min_ring_delta && hi - lo <= cfg.max_delta_spread * hi;
-    // A mostly clipped component is a lamp or a white emitter seen directly, not a reflection.
-    white && 2 * comp[4] <= comp[0]
+    (edge, inside)
+}
+
+/// The lower median of `v` (reordered), or infinity for none.
+fn median_f32(v: &mut [f32]) -> f64 {
+    if v.is_empty() {
+        return f64::INFINITY;
+    }
+    let mid = (v.len() - 1) / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f32::total_cmp);
+    f64::from(*m)
 }
 
 /// §4 steps 3–5 on the masked pixels: Λ_max from diffuse neighbours spread by BFS, m_ref per
@@ -768,10 +863,11 @@ mod tests {
         );
     }
 
-    /// A brown tiled floor (dark grout every 16 px) with `add` on a disc of radius 12.
-    fn floor_with_disc(add: [f64; 3]) -> RgbImage {
-        RgbImage::from_fn(160, 120, |u, v| {
-            let d2 = (u as i32 - 80).pow(2) + (v as i32 - 60).pow(2);
+    /// A brown tiled floor, 320×240 (dark grout every 16 px), plus `add` × `profile(d)` at
+    /// distance d (px) from the centre.
+    fn floor_with(add: [f64; 3], profile: impl Fn(f64) -> f64) -> RgbImage {
+        RgbImage::from_fn(320, 240, |u, v| {
+            let d = (f64::from(u) - 160.0).hypot(f64::from(v) - 120.0);
             let grout = u % 16 == 0 || v % 16 == 0;
             let base = if grout {
                 [90.0, 65.0, 55.0]
@@ -779,9 +875,14 @@ mod tests {
                 [150.0, 112.0, 94.0]
             };
             let shade = 0.9 + 0.1 * ((u * 3 + v) % 5) as f64 / 5.0;
-            let a = if d2 < 144 { add } else { [0.0; 3] };
-            Rgb([0, 1, 2].map(|c| (base[c] * shade + a[c]).round().min(255.0) as u8))
+            let k = profile(d);
+            Rgb([0, 1, 2].map(|c| (base[c] * shade + add[c] * k).round().min(255.0) as u8))
         })
+    }
+
+    /// A reflection's lobe: a Gaussian of σ = 24 px.
+    fn lobe(d: f64) -> f64 {
+        (-d * d / (2.0 * 24.0 * 24.0)).exp()
     }
 
     /// The defaults with the local test on.
@@ -793,21 +894,22 @@ mod tests {
     }
 
     #[test]
-    fn local_white_offset_on_a_coloured_floor_is_found() {
-        let img = floor_with_disc([60.0; 3]);
+    fn local_white_lobe_on_a_coloured_floor_is_found() {
+        let img = floor_with([110.0; 3], lobe);
         let cfg = local();
         let out = highlight_filter(&img, &cfg, Bands::SERIAL).unwrap();
         assert_eq!(out.report.verdict, HighlightVerdict::Highlights);
+        // The lobe adds ≥ 50 within 30.2 px of the centre: 2865 px.
         let n = out.mask.count();
-        assert!((300..=560).contains(&n), "{n}");
-        assert!(out.mask.get(60 * 160 + 80));
-        assert!(!out.mask.get(10 * 160 + 10));
+        assert!((2000..=3700).contains(&n), "{n}");
+        assert!(out.mask.get(120 * 320 + 160));
+        assert!(!out.mask.get(10 * 320 + 10));
         assert_eq!(highlight_filter(&img, &cfg, Bands::new(4)).unwrap(), out);
     }
 
     #[test]
-    fn local_brighter_patch_of_another_colour_is_rejected() {
-        let img = floor_with_disc([80.0, 45.0, 15.0]);
+    fn local_brighter_lobe_of_another_colour_is_rejected() {
+        let img = floor_with([120.0, 70.0, 55.0], lobe);
         let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
         assert_eq!(out.mask.count(), 0, "{:?}", out.report);
         assert_eq!(out.report.verdict, HighlightVerdict::NoneKept);
@@ -815,8 +917,37 @@ mod tests {
     }
 
     #[test]
+    fn local_white_patch_with_a_step_edge_is_rejected() {
+        // A lamp, a sun patch or a lit wall beside a dark one: white, but a step.
+        let img = floor_with([110.0; 3], |d| if d < 20.0 { lobe(d) } else { 0.0 });
+        let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0, "{:?}", out.report);
+        let any_edge = HighlightConfig {
+            max_edge_gradient: f64::MAX,
+            ..local()
+        };
+        let out = highlight_filter(&img, &any_edge, Bands::SERIAL).unwrap();
+        assert!(out.mask.count() > 1000, "{:?}", out.report);
+    }
+
+    #[test]
+    fn local_flat_white_pool_is_rejected() {
+        // A lamp's diffuse pool on a matte floor: a soft edge, but flat inside.
+        let pool = |d: f64| ((45.0 - d) / 25.0).clamp(0.0, 1.0);
+        let img = floor_with([70.0; 3], pool);
+        let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
+        assert_eq!(out.mask.count(), 0, "{:?}", out.report);
+        let flat_too = HighlightConfig {
+            min_inside_gradient: 0.0,
+            ..local()
+        };
+        let out = highlight_filter(&img, &flat_too, Bands::SERIAL).unwrap();
+        assert!(out.mask.count() > 1000, "{:?}", out.report);
+    }
+
+    #[test]
     fn local_floor_without_highlights_gives_an_empty_mask() {
-        let img = floor_with_disc([0.0; 3]);
+        let img = floor_with([0.0; 3], lobe);
         let out = highlight_filter(&img, &local(), Bands::SERIAL).unwrap();
         assert_eq!(out.mask.count(), 0, "{:?}", out.report);
         assert_eq!(out.image, img);
