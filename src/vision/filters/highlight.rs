@@ -786,7 +786,7 @@ mod tests {
         );
         assert_eq!(out, [180, 180, 60, 20, 20]);
         let src: Vec<u8> = (0..50u32).map(|i| ((i * 97) % 251) as u8).collect();
-        for r in 0..6 {
+        for r in [0, 1, 2, 3, 4, 5, 12, 24, 49, 60] {
             let mut got = vec![0u8; src.len()];
             min_filter_1d(&src, r, &mut got, &mut Vec::new(), &mut Vec::new());
             for (x, &g) in got.iter().enumerate() {
