@@ -1,5 +1,6 @@
-//! `dikslam filter IN.png -o OUT.png [--masks DIR] [--json] [--local-highlights]`: run the shadow and highlight
-//! filters on one image, so a user can see what they do to their own camera's frames.
+//! `dikslam filter IN.png -o OUT.png [--masks DIR] [--json] [--local-highlights]`: run the
+//! shadow and highlight filters on one image, so a user can see what they do to their own
+//! camera's frames.
 
 use std::path::PathBuf;
 

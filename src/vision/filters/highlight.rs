@@ -455,8 +455,8 @@ fn local_mask(
 fn shrink(raw: &[u8], w: usize, sw: usize, sh: usize, f: usize) -> Vec<u8> {
     let mut out = vec![0u8; sw * sh * 3];
     let half = (f * f / 2) as u32;
-    for (q, o) in out.chunks_exact_mut(3).enumerate() {
-        let (su, sv) = (q % sw, q / sw);
+    let cells = (0..sh).flat_map(|sv| (0..sw).map(move |su| (su, sv)));
+    for ((su, sv), o) in cells.zip(out.chunks_exact_mut(3)) {
         let mut sum = [0u32; 3];
         for v in sv * f..(sv + 1) * f {
             for px in raw[(v * w + su * f) * 3..(v * w + (su + 1) * f) * 3].chunks_exact(3) {
