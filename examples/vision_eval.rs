@@ -57,8 +57,9 @@ struct Args {
     /// defaults.
     #[arg(long)]
     filters: Option<std::path::PathBuf>,
-    /// Signature kind: log_colour (the default), grey (§11 as printed) or grey_raw.
-    #[arg(long, default_value = "log_colour")]
+    /// Signature kind: log_colour_phase (the default), log_colour, grey (§11 as printed) or
+    /// grey_raw.
+    #[arg(long, default_value = "log_colour_phase")]
     signature: String,
 }
 

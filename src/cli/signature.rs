@@ -17,9 +17,10 @@ pub struct SignatureArgs {
     /// Run the shadow and highlight filters before taking the signatures.
     #[arg(long)]
     filtered: bool,
-    /// Signature kind: log_colour (each colour channel, in log, standardised), grey (§11 as
-    /// printed: grey level over its mean) or grey_raw (unnormalised).
-    #[arg(long, default_value = "log_colour")]
+    /// Signature kind: log_colour_phase (each colour channel, in log, standardised, with each
+    /// band's phase against the others), log_colour (without the phases), grey (§11 as printed:
+    /// grey level over its mean) or grey_raw (unnormalised).
+    #[arg(long, default_value = "log_colour_phase")]
     kind: String,
     /// Print JSON instead of text.
     #[arg(long)]

@@ -1,6 +1,7 @@
 //! Fourier signatures for place recognition (ALGORITHMS.md §11, after Ishiguro & Tsuji 1996):
 //! per horizontal band of the grey image (or of each colour channel), the magnitudes of the
-//! first DFT coefficients, which do not change under a circular shift of the row; compared by
+//! first DFT coefficients, which do not change under a circular shift of the row (and, for the
+//! default kind, the phase of each band against the others, which does not either); compared by
 //! `dis`, `sim` and `sim_abs`.
 
 use rustfft::FftPlanner;
@@ -23,6 +24,11 @@ const MIN_MEAN_GREY: f64 = 1e-3;
 const LOG_OFFSET: f64 = 8.0;
 /// Standard deviation (of log(8 + value)) below which a channel is flat and adds nothing.
 const MIN_LOG_SIGMA: f64 = 1e-6;
+/// Coefficients k = 1..=8 whose phase a [`SignatureKind::LogColourPhase`] signature keeps per
+/// band, and the weight of that part in Dis (tried 4–16 and 0.2–2 in the simulator's two-day
+/// recall on seeds 1–3: 8 and 0.5 were best, with little between 8 and 16).
+const PHASE_COEFFS: usize = 8;
+const PHASE_WEIGHT: f64 = 0.5;
 
 /// Why a signature or its configuration was refused.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -50,18 +56,24 @@ pub enum SignatureKind {
     /// channel. A gain and an offset per channel (exposure, the light's colour, §14.6's
     /// brightness and contrast) then barely matter, and colour tells apart places alike in grey.
     LogColour,
+    /// `LogColour`'s magnitudes, then for each band and k = 1..=8 the sine of its phase against
+    /// the sum of all bands, times its magnitude and 0.5. A circular shift of the columns leaves
+    /// it unchanged too, but it tells an image from its mirror, which the magnitudes cannot: a
+    /// corridor seen from either end, a room's left wall from its right.
+    LogColourPhase,
 }
 
 impl std::str::FromStr for SignatureKind {
     type Err = SignatureError;
-    /// The kind by its name in JSON: `grey_raw`, `grey` or `log_colour`.
+    /// The kind by its name in JSON: `grey_raw`, `grey`, `log_colour` or `log_colour_phase`.
     fn from_str(name: &str) -> Result<Self, Self::Err> {
         match name {
             "grey_raw" => Ok(SignatureKind::GreyRaw),
             "grey" => Ok(SignatureKind::Grey),
             "log_colour" => Ok(SignatureKind::LogColour),
+            "log_colour_phase" => Ok(SignatureKind::LogColourPhase),
             _ => Err(SignatureError::Config(format!(
-                "unknown signature kind {name:?} (grey_raw, grey or log_colour)"
+                "unknown signature kind {name:?} (grey_raw, grey, log_colour or log_colour_phase)"
             ))),
         }
     }
@@ -74,6 +86,7 @@ impl SignatureKind {
             SignatureKind::GreyRaw => 0,
             SignatureKind::Grey => 1,
             SignatureKind::LogColour => 2,
+            SignatureKind::LogColourPhase => 3,
         }
     }
 
@@ -83,6 +96,7 @@ impl SignatureKind {
             0 => Ok(SignatureKind::GreyRaw),
             1 => Ok(SignatureKind::Grey),
             2 => Ok(SignatureKind::LogColour),
+            3 => Ok(SignatureKind::LogColourPhase),
             c => Err(SignatureError::Invalid(format!(
                 "unknown signature kind {c}"
             ))),
@@ -93,8 +107,26 @@ impl SignatureKind {
     fn channels(self) -> usize {
         match self {
             SignatureKind::GreyRaw | SignatureKind::Grey => 1,
-            SignatureKind::LogColour => 3,
+            SignatureKind::LogColour | SignatureKind::LogColourPhase => 3,
         }
+    }
+
+    /// How many phase values a signature of this kind keeps per band, given its `coeffs`.
+    fn phase_coeffs(self, coeffs: u16) -> usize {
+        match self {
+            SignatureKind::LogColourPhase => {
+                PHASE_COEFFS.min(usize::from(coeffs).saturating_sub(1))
+            }
+            _ => 0,
+        }
+    }
+
+    /// Whether this kind's magnitudes are `LogColour`'s.
+    fn is_log_colour(self) -> bool {
+        matches!(
+            self,
+            SignatureKind::LogColour | SignatureKind::LogColourPhase
+        )
     }
 }
 
@@ -136,13 +168,14 @@ impl From<SignatureConfig> for RawSignatureConfig {
 }
 
 impl Default for SignatureConfig {
-    /// l = 16 bands, W' = 128 columns, m = 16 coefficients (§11), per colour channel in log.
+    /// l = 16 bands, W' = 128 columns, m = 16 coefficients (§11), per colour channel in log,
+    /// with the bands' phases.
     fn default() -> Self {
         Self {
             bands: 16,
             columns: 128,
             coeffs: 16,
-            kind: SignatureKind::LogColour,
+            kind: SignatureKind::LogColourPhase,
         }
     }
 }
@@ -234,11 +267,13 @@ impl Signature {
         let bands = usize::from(cfg.bands);
         let cols = usize::from(cfg.columns);
         let rows = bands * cfg.kind.channels();
+        let m = usize::from(cfg.coeffs);
+        let phases = cfg.kind.phase_coeffs(cfg.coeffs);
         let blank = Signature {
             kind: cfg.kind,
             bands: rows as u16,
             coeffs: cfg.coeffs,
-            values: vec![0.0; rows * usize::from(cfg.coeffs)],
+            values: vec![0.0; rows * (m + phases)],
         };
         let Some(sums) = band_sums(img, bands, cols) else {
             return blank;
@@ -247,15 +282,17 @@ impl Signature {
             return blank;
         };
         let fft = FftPlanner::<f64>::new().plan_fft_forward(cols);
-        let m = usize::from(cfg.coeffs);
-        let mut values = Vec::with_capacity(rows * m);
-        for signal in &signals {
-            let mut buf: Vec<Complex<f64>> = signal.iter().map(|&g| Complex::new(g, 0.0)).collect();
-            fft.process(&mut buf);
-            for band in buf.chunks_exact(cols) {
-                values.extend(band[..m].iter().map(|c| c.norm() as f32));
-            }
+        let mut spectra: Vec<Complex<f64>> = signals
+            .iter()
+            .flatten()
+            .map(|&g| Complex::new(g, 0.0))
+            .collect();
+        fft.process(&mut spectra);
+        let mut values = Vec::with_capacity(rows * (m + phases));
+        for band in spectra.chunks_exact(cols) {
+            values.extend(band[..m].iter().map(|c| c.norm() as f32));
         }
+        values.extend(phase_part(&spectra, cols, phases));
         Signature {
             kind: cfg.kind,
             bands: rows as u16,
@@ -273,20 +310,29 @@ impl Signature {
     pub fn coeffs(&self) -> u16 {
         self.coeffs
     }
-    /// The magnitudes, band-major (`values()[band * coeffs + k]`).
+    /// The magnitudes, band-major (`values()[band * coeffs + k]`), then for
+    /// [`SignatureKind::LogColourPhase`] the phase part (`[bands * coeffs + band * 8 + k - 1]`).
     pub fn values(&self) -> &[f32] {
         &self.values
     }
-    /// Whether `dis` and `sim_abs` can compare the two: the same kind and shape.
+    /// The magnitudes alone.
+    pub fn magnitudes(&self) -> &[f32] {
+        &self.values[..usize::from(self.bands) * usize::from(self.coeffs)]
+    }
+    /// Whether `dis` and `sim_abs` can compare the two: the same shape, and the same kind or
+    /// `LogColour` with `LogColourPhase` (whose magnitudes are the same), on their magnitudes.
     pub fn comparable(&self, other: &Signature) -> bool {
-        self.kind == other.kind && self.bands == other.bands && self.coeffs == other.coeffs
+        (self.kind == other.kind || (self.kind.is_log_colour() && other.kind.is_log_colour()))
+            && self.bands == other.bands
+            && self.coeffs == other.coeffs
     }
     /// True for the "no signature" of a black, flat or empty image.
     pub fn is_blank(&self) -> bool {
         self.values.iter().all(|&v| v == 0.0)
     }
 
-    /// Encodes as: version byte, kind byte, bands (u16 LE), coeffs (u16 LE), bands·coeffs f32 LE.
+    /// Encodes as: version byte, kind byte, bands (u16 LE), coeffs (u16 LE), then the values
+    /// (bands·coeffs magnitudes and the kind's phase part) as f32 LE.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(6 + 4 * self.values.len());
         out.push(SIGNATURE_ENCODING_VERSION);
@@ -328,7 +374,7 @@ impl Signature {
         }
         let bands = u16::from_le_bytes([rest[0], rest[1]]);
         let coeffs = u16::from_le_bytes([rest[2], rest[3]]);
-        let n = usize::from(bands) * usize::from(coeffs);
+        let n = usize::from(bands) * (usize::from(coeffs) + kind.phase_coeffs(coeffs));
         let body = &rest[4..];
         if body.len() != 4 * n {
             return Err(SignatureError::Truncated(format!(
@@ -345,7 +391,7 @@ impl Signature {
     }
 
     /// A signature from its parts, refusing an empty shape, a length that does not match it,
-    /// and negative or non-finite magnitudes.
+    /// non-finite values and negative magnitudes.
     fn checked(
         kind: SignatureKind,
         bands: u16,
@@ -357,7 +403,8 @@ impl Signature {
                 "shape {bands}×{coeffs} is empty"
             )));
         }
-        if values.len() != usize::from(bands) * usize::from(coeffs) {
+        let magnitudes = usize::from(bands) * usize::from(coeffs);
+        if values.len() != usize::from(bands) * (usize::from(coeffs) + kind.phase_coeffs(coeffs)) {
             return Err(SignatureError::Invalid(format!(
                 "{} values for a {bands}×{coeffs} signature",
                 values.len()
@@ -366,10 +413,10 @@ impl Signature {
         if let Some((i, v)) = values
             .iter()
             .enumerate()
-            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+            .find(|(i, v)| !v.is_finite() || (*i < magnitudes && **v < 0.0))
         {
             return Err(SignatureError::Invalid(format!(
-                "value {i} is {v}, magnitudes are finite and non-negative"
+                "value {i} is {v}: values are finite, and magnitudes non-negative"
             )));
         }
         Ok(Signature {
@@ -379,6 +426,26 @@ impl Signature {
             values,
         })
     }
+}
+
+/// For each band of `spectra` (band-major, `cols` bins each) and k = 1..=`phases`, the part of
+/// X_k orthogonal to the sum of all bands' X_k: |X_k|·sin(φ_k − φ_sum), weighted. A circular
+/// shift adds the same k·δ to every phase, so it cancels; a mirror flips every sign.
+fn phase_part(spectra: &[Complex<f64>], cols: usize, phases: usize) -> Vec<f32> {
+    let bands: Vec<&[Complex<f64>]> = spectra.chunks_exact(cols).collect();
+    let mut out = vec![0.0f32; bands.len() * phases];
+    for k in 1..=phases {
+        let sum: Complex<f64> = bands.iter().map(|b| b[k]).sum();
+        let norm = sum.norm();
+        if norm < 1e-12 {
+            continue;
+        }
+        let unit = sum.conj() / norm;
+        for (i, b) in bands.iter().enumerate() {
+            out[i * phases + k - 1] = (PHASE_WEIGHT * (b[k] * unit).im) as f32;
+        }
+    }
+    out
 }
 
 /// The signals the DFT reads, one `bands × columns` array per channel of the kind (`None`: too
@@ -398,7 +465,7 @@ fn signals(sums: &[[f64; 3]], cfg: &SignatureConfig) -> Option<Vec<Vec<f64>>> {
                 Some(vec![grey])
             }
         }
-        SignatureKind::LogColour => Some(
+        SignatureKind::LogColour | SignatureKind::LogColourPhase => Some(
             (0..3)
                 .map(|c| {
                     let logs: Vec<f64> = sums.iter().map(|s| (s[c] + LOG_OFFSET).ln()).collect();
@@ -464,15 +531,19 @@ fn bin_counts(n: usize, bins: usize) -> Vec<usize> {
     counts.iter().map(|&c| c.max(1)).collect()
 }
 
-/// Dis of §11 (thesis 4-35): the L1 distance between the magnitudes.
-/// Signatures of different kinds or shapes cannot be compared and are infinitely far apart.
+/// Dis of §11 (thesis 4-35): the L1 distance between the magnitudes, and between the phase
+/// parts when both have one. Signatures that are not `comparable` are infinitely far apart.
 pub fn dis(a: &Signature, b: &Signature) -> f64 {
     if !a.comparable(b) {
         return f64::INFINITY;
     }
-    a.values
-        .iter()
-        .zip(&b.values)
+    let (x, y) = if a.kind == b.kind {
+        (a.values(), b.values())
+    } else {
+        (a.magnitudes(), b.magnitudes())
+    };
+    x.iter()
+        .zip(y)
         .map(|(&x, &y)| (f64::from(x) - f64::from(y)).abs())
         .sum()
 }
@@ -498,14 +569,14 @@ pub fn sim(dis_values: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The bounded absolute similarity of §11: 1000·Σmin/Σmax ∈ [0, 1000] (weighted Jaccard).
-/// Two all-zero signatures score 1000; signatures of different kinds or shapes score 0.
+/// The bounded absolute similarity of §11 on the magnitudes: 1000·Σmin/Σmax ∈ [0, 1000]
+/// (weighted Jaccard). Two all-zero signatures score 1000; ones not `comparable` score 0.
 pub fn sim_abs(a: &Signature, b: &Signature) -> f64 {
     if !a.comparable(b) {
         return 0.0;
     }
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    for (&x, &y) in a.values.iter().zip(&b.values) {
+    for (&x, &y) in a.magnitudes().iter().zip(b.magnitudes()) {
         let (x, y) = (f64::from(x), f64::from(y));
         lo += x.min(y);
         hi += x.max(y);
@@ -686,6 +757,7 @@ mod tests {
             SignatureKind::GreyRaw,
             SignatureKind::Grey,
             SignatureKind::LogColour,
+            SignatureKind::LogColourPhase,
         ] {
             let name = serde_json::to_value(kind).unwrap();
             assert_eq!(name.as_str().unwrap().parse::<SignatureKind>(), Ok(kind));
@@ -695,9 +767,91 @@ mod tests {
             Err(SignatureError::Config(m)) if m.contains("sepia")
         ));
         assert_eq!(
-            SignatureConfig::of_kind(SignatureKind::LogColour),
+            SignatureConfig::of_kind(SignatureKind::LogColourPhase),
             SignatureConfig::default()
         );
+    }
+
+    #[test]
+    fn worked_example_phase_part() {
+        // Two bands of 4 bins; at k = 1 they are 1 and i, their sum 1 + i (phase 45°): each
+        // band's phase is 45° off the sum's, on either side; at k = 2 the sum is 0.
+        let c = |re, im| Complex::new(re, im);
+        let z = c(0.0, 0.0);
+        let spectra = [
+            z,
+            c(1.0, 0.0),
+            c(2.0, 0.0),
+            z,
+            z,
+            c(0.0, 1.0),
+            c(-2.0, 0.0),
+            z,
+        ];
+        let got = phase_part(&spectra, 4, 2);
+        let half_sqrt2 = 0.5 * std::f32::consts::FRAC_1_SQRT_2;
+        let want = [-half_sqrt2, 0.0, half_sqrt2, 0.0];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-6, "{got:?} vs {want:?}");
+        }
+    }
+
+    fn mirrored(img: &RgbImage) -> RgbImage {
+        RgbImage::from_fn(img.width(), img.height(), |u, v| {
+            *img.get_pixel(img.width() - 1 - u, v)
+        })
+    }
+
+    fn shifted(img: &RgbImage, by: u32) -> RgbImage {
+        RgbImage::from_fn(img.width(), img.height(), |u, v| {
+            *img.get_pixel((u + by) % img.width(), v)
+        })
+    }
+
+    #[test]
+    fn the_phase_part_ignores_a_circular_shift_and_tells_a_mirror_apart() {
+        // 128 px wide: one pixel per column bin, so shifts and mirrors are exact.
+        let img = RgbImage::from_fn(128, 48, |u, v| {
+            Rgb([
+                (20 + (u * u / 70 + v) % 200) as u8,
+                (30 + u / 4 + v) as u8,
+                (if u < 40 { 200 } else { 60 + v }) as u8,
+            ])
+        });
+        let cfg = SignatureConfig::default();
+        let a = Signature::from_image(&img, &cfg);
+        assert_eq!(a.values().len(), 48 * (16 + 8));
+        let close = |x: &[f32], y: &[f32]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 1e-4);
+        let s = Signature::from_image(&shifted(&img, 37), &cfg);
+        assert!(close(a.values(), s.values()));
+        let m = Signature::from_image(&mirrored(&img), &cfg);
+        assert!(close(a.magnitudes(), m.magnitudes()));
+        let flipped: Vec<f32> = m.values()[48 * 16..].iter().map(|v| -v).collect();
+        assert!(close(&a.values()[48 * 16..], &flipped));
+        assert!(dis(&a, &m) > 1.0, "mirror at Dis {}", dis(&a, &m));
+        let colour = SignatureConfig::of_kind(SignatureKind::LogColour);
+        let (ac, mc) = (
+            Signature::from_image(&img, &colour),
+            Signature::from_image(&mirrored(&img), &colour),
+        );
+        assert!(dis(&ac, &mc) < 1e-3);
+    }
+
+    #[test]
+    fn log_colour_and_its_phase_kind_compare_on_their_magnitudes() {
+        let img = textured(64, 48);
+        let phase = Signature::from_image(&img, &SignatureConfig::default());
+        let plain =
+            Signature::from_image(&img, &SignatureConfig::of_kind(SignatureKind::LogColour));
+        assert_eq!(phase.magnitudes(), plain.values());
+        assert_eq!(dis(&phase, &plain), 0.0);
+        assert_eq!(sim_abs(&phase, &plain), 1000.0);
+        let other =
+            Signature::from_image(&shifted(&mirrored(&img), 5), &SignatureConfig::default());
+        assert!(dis(&phase, &other) > dis(&plain, &other));
+        assert_eq!(sim_abs(&phase, &other), sim_abs(&plain, &other));
+        let grey = Signature::from_image(&img, &SignatureConfig::of_kind(SignatureKind::Grey));
+        assert_eq!(dis(&phase, &grey), f64::INFINITY);
     }
 
     #[test]
@@ -747,7 +901,14 @@ mod tests {
         assert_eq!(bytes[0], SIGNATURE_ENCODING_VERSION);
         assert_eq!(Signature::from_bytes(&bytes).unwrap(), s);
         let colour = Signature::from_image(&textured(64, 48), &SignatureConfig::default());
-        assert_eq!(Signature::from_bytes(&colour.to_bytes()).unwrap(), colour);
+        let colour_bytes = colour.to_bytes();
+        assert_eq!(colour_bytes.len(), 6 + 4 * 48 * (16 + 8));
+        assert_eq!(Signature::from_bytes(&colour_bytes).unwrap(), colour);
+        assert!(colour.values()[48 * 16..].iter().any(|&v| v < 0.0));
+        assert!(Signature::from_bytes(&colour_bytes[..colour_bytes.len() - 4]).is_err());
+        let mut neg_magnitude = colour_bytes.clone();
+        neg_magnitude[6..10].copy_from_slice(&(-1.0f32).to_le_bytes());
+        assert!(Signature::from_bytes(&neg_magnitude).is_err());
         // v1 had no kind byte and was always the normalised grey signature.
         let mut v1 = vec![1u8];
         v1.extend_from_slice(&bytes[2..]);
