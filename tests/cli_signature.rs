@@ -41,7 +41,7 @@ fn the_colour_signature_sees_through_a_brightness_change_better_than_the_grey_on
     let dir = tempfile::tempdir().unwrap();
     let bright = dir.path().join("bright.png");
     img.save(&bright).unwrap();
-    for kind in ["log_colour", "grey"] {
+    for kind in ["log_colour_phase", "log_colour", "grey"] {
         let same = signature(&a, &a, &["--kind", kind]);
         assert_eq!(same["dis"], 0.0, "{kind}");
         assert_eq!(same["sim_abs"], 1000.0, "{kind}");
@@ -63,6 +63,22 @@ fn the_colour_signature_sees_through_a_brightness_change_better_than_the_grey_on
         signature(&a, &bright, &[])["sim_abs"].as_f64(),
         Some(colour)
     );
+}
+
+#[test]
+fn the_default_signature_tells_a_real_frame_from_its_mirror() {
+    let a = frame("1311868174.699578.png");
+    let img = image::open(&a).unwrap().to_rgb8();
+    let mirror = image::imageops::flip_horizontal(&img);
+    let dir = tempfile::tempdir().unwrap();
+    let flipped = dir.path().join("mirror.png");
+    mirror.save(&flipped).unwrap();
+    let dis = |args: &[&str]| signature(&a, &flipped, args)["dis"].as_f64().unwrap();
+    let (magnitudes, default) = (dis(&["--kind", "log_colour"]), dis(&[]));
+    assert!(magnitudes < 1e-3, "log_colour Dis {magnitudes}");
+    assert!(default > 1.0, "log_colour_phase Dis {default}");
+    let later = frame("1311868174.767680.png");
+    assert!(default > signature(&a, &later, &[])["dis"].as_f64().unwrap());
 }
 
 #[test]
