@@ -1380,7 +1380,10 @@ components:
           format: double
         config:
           type: object
-          description: The full engine configuration the session runs with.
+          description: |-
+            The full engine configuration the session runs with. Under the `auto` preset its
+            `stages` are settled by the first frame with a scan or a depth image, and shown so from
+            then on (`depth_camera_auto` false).
         created_at_unix_s:
           type: number
           format: double

@@ -7,7 +7,7 @@ use super::maps::keyframe_record;
 use super::planning::{self, PlanSlot};
 use super::wire::{CameraPoseDto, FrameAck, PoseDto, TimingDto};
 use crate::sensors::{Frame, SensorConfig};
-use crate::slam::{FrameResult, Session, SlamError};
+use crate::slam::{FrameResult, Session, SlamError, StageSwitches};
 use crate::store::{CameraPose, FrameWrite, KeyframeRecord, PoseRecord, SessionId, Store};
 use std::sync::Arc;
 use std::time::Instant;
@@ -61,6 +61,7 @@ impl SessionHandle {
             batch_max_frames,
             next_seq: 0,
             keyframes_stored: 0,
+            stored_stages: session.config().stages,
         };
         tokio::spawn(actor.run(session));
         Arc::new(Self {
@@ -139,6 +140,9 @@ struct Actor {
     next_seq: u64,
     /// How many of the engine's keyframes are already in the store.
     keyframes_stored: usize,
+    /// The stages the store's copy of the configuration has; the engine's settle on a first
+    /// frame under the `auto` preset, and the store then gets the new configuration.
+    stored_stages: StageSwitches,
     plan: Arc<PlanSlot>,
 }
 
@@ -267,12 +271,31 @@ impl Actor {
                 Err(e) => answers.push((job.reply, Err(ApiError::from(e)))),
             }
         }
-        if let Err(e) = self.store.append_frames(self.id, &writes).await {
+        let stages = session.config().stages;
+        let config_json = if stages == self.stored_stages {
+            None
+        } else {
+            match serde_json::to_string(session.config()) {
+                Ok(json) => Some(json),
+                Err(e) => {
+                    tracing::error!(session = %self.id, "cannot encode the configuration: {e}");
+                    None
+                }
+            }
+        };
+        if let Err(e) = self
+            .store
+            .append_frames(self.id, &writes, config_json.as_deref())
+            .await
+        {
             tracing::error!(session = %self.id, "cannot commit frames: {e}");
             for (reply, _) in answers {
                 let _ = reply.send(Err(ApiError::Internal(e.to_string())));
             }
             return None;
+        }
+        if config_json.is_some() {
+            self.stored_stages = stages;
         }
         for (reply, answer) in answers {
             if let Ok(ack) = &answer {

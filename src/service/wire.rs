@@ -131,7 +131,9 @@ pub struct SessionInfo {
     pub closed_at_unix_s: Option<f64>,
     pub frame_count: u64,
     pub last_stamp: Option<f64>,
-    /// The full engine configuration the session runs with.
+    /// The full engine configuration the session runs with. Under the `auto` preset its
+    /// `stages` are settled by the first frame with a scan or a depth image, and shown so from
+    /// then on (`depth_camera_auto` false).
     #[schema(value_type = Object)]
     pub config: Value,
 }

@@ -96,17 +96,26 @@ impl Store {
         rows.iter().map(session_from_row).collect()
     }
 
-    /// Writes a batch of acknowledged frames of one session in a single transaction.
+    /// Writes a batch of acknowledged frames of one session in a single transaction, with the
+    /// session's configuration when it changed (its stages settled on a first frame).
     pub async fn append_frames(
         &self,
         id: SessionId,
         frames: &[FrameWrite],
+        config_json: Option<&str>,
     ) -> Result<(), StoreError> {
         let Some(last) = frames.last() else {
             return Ok(());
         };
         let sid = id.to_string();
         let mut tx = self.pool.begin().await?;
+        if let Some(config) = config_json {
+            sqlx::query("update sessions set config_json = ? where id = ?")
+                .bind(config)
+                .bind(&sid)
+                .execute(&mut *tx)
+                .await?;
+        }
         for f in frames {
             insert_pose(&mut tx, &sid, &f.pose).await?;
             for (kind, body) in &f.events {
@@ -376,10 +385,13 @@ mod tests {
             .await
             .unwrap();
         store
-            .append_frames(id, &[frame(0, 0.0), frame(1, 1.0)])
+            .append_frames(id, &[frame(0, 0.0), frame(1, 1.0)], None)
             .await
             .unwrap();
-        store.append_frames(id, &[frame(2, 2.0)]).await.unwrap();
+        store
+            .append_frames(id, &[frame(2, 2.0)], Some(r#"{"settled":true}"#))
+            .await
+            .unwrap();
         let traj = store.trajectory(id).await.unwrap();
         assert_eq!(traj.len(), 3);
         assert_eq!(traj[2], frame(2, 2.0).pose);
@@ -392,6 +404,7 @@ mod tests {
         );
         let rec = store.session(id).await.unwrap().unwrap();
         assert_eq!((rec.frame_count, rec.last_stamp_s), (3, Some(0.2)));
+        assert_eq!(rec.config_json, r#"{"settled":true}"#);
         store.close().await;
 
         let again = Store::open(&dir.path().join("t.db"), super::super::Durability::Normal)
@@ -411,13 +424,22 @@ mod tests {
             .create_session(id, "a", "mapping", None, "{}")
             .await
             .unwrap();
-        store.append_frames(id, &[frame(0, 0.0)]).await.unwrap();
+        store
+            .append_frames(id, &[frame(0, 0.0)], None)
+            .await
+            .unwrap();
         // seq 1 is fine, the repeated seq 0 violates the primary key: the whole batch rolls back.
         let err = store
-            .append_frames(id, &[frame(1, 1.0), frame(0, 5.0)])
+            .append_frames(
+                id,
+                &[frame(1, 1.0), frame(0, 5.0)],
+                Some(r#"{"lost":true}"#),
+            )
             .await;
         assert!(err.is_err());
         assert_eq!(store.trajectory(id).await.unwrap().len(), 1);
+        let rec = store.session(id).await.unwrap().unwrap();
+        assert_eq!(rec.config_json, "{}");
         assert!(store.events(id, 0, 10).await.unwrap().is_empty());
     }
 }

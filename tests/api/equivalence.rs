@@ -60,4 +60,10 @@ async fn http_and_direct_runs_give_the_same_trajectory() {
             r.pose
         );
     }
+    let (status, info) = app.get_json(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(status, 200);
+    assert_eq!(
+        info["config"]["stages"],
+        serde_json::to_value(direct.config().stages).unwrap()
+    );
 }

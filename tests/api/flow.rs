@@ -1,7 +1,9 @@
 //! The ordinary life of a session over HTTP, the live stream, and the ops endpoints.
 
 use crate::helpers::*;
+use dikslam::slam::StageSwitches;
 use futures::StreamExt;
+use reqwest::StatusCode;
 use serde_json::{Value, json};
 
 #[tokio::test]
@@ -107,4 +109,36 @@ async fn health_readiness_metrics_and_the_api_page_answer() {
     let page = app.get("/docs/").await;
     assert_eq!(page.status(), 200);
     assert!(page.text().await.unwrap().contains("swagger"));
+}
+
+#[tokio::test]
+async fn a_session_shows_the_stages_its_first_measured_frame_settled() {
+    let app = spawn_app().await;
+    let id = app.new_session().await;
+    let stages = |info: &Value| info["config"]["stages"].clone();
+    let (_, before) = app.get_json(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(before["config"]["stages"]["depth_camera_auto"], true);
+    assert_eq!(before["config"]["stages"]["loop_closure"], true);
+    let odometry_only = app
+        .post_form(&id, frame_form(&meta(0.0, 0.0), None, None))
+        .await;
+    assert_eq!(odometry_only.status(), StatusCode::OK);
+    let (_, unsettled) = app.get_json(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(stages(&unsettled), stages(&before));
+    app.post_good_frame(&id, 0.1, 0.01).await;
+    let (_, settled) = app.get_json(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(
+        stages(&settled),
+        serde_json::to_value(StageSwitches::depth_camera()).unwrap()
+    );
+    assert_eq!(settled["config"]["sensors"], before["config"]["sensors"]);
+    let (_, listed) = app.get_json("/v1/sessions").await;
+    let listed = listed
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == id.as_str())
+        .unwrap()
+        .clone();
+    assert_eq!(stages(&listed), stages(&settled));
 }
