@@ -25,8 +25,9 @@ const LOG_OFFSET: f64 = 8.0;
 /// Standard deviation (of log(8 + value)) below which a channel is flat and adds nothing.
 const MIN_LOG_SIGMA: f64 = 1e-6;
 /// Coefficients k = 1..=8 whose phase a [`SignatureKind::LogColourPhase`] signature keeps per
-/// band, and the weight of that part in Dis (tried 4–16 and 0.2–2 in the simulator's two-day
-/// recall on seeds 1–3: 8 and 0.5 were best, with little between 8 and 16).
+/// band, and the weight of that part in Dis. Chosen on the simulator's two-day recall, seeds
+/// 1–3: 4, 8 and 16 coefficients, weights 0.2–2. 8 at 0.5 was as good as any; 16 at 0.3 gave
+/// the same, and keeping the cosine part as well added nothing.
 const PHASE_COEFFS: usize = 8;
 const PHASE_WEIGHT: f64 = 0.5;
 
@@ -119,6 +120,11 @@ impl SignatureKind {
             }
             _ => 0,
         }
+    }
+
+    /// How many values a signature of this kind and shape has (magnitudes and phases).
+    fn value_count(self, bands: u16, coeffs: u16) -> usize {
+        usize::from(bands) * (usize::from(coeffs) + self.phase_coeffs(coeffs))
     }
 
     /// Whether this kind's magnitudes are `LogColour`'s.
@@ -273,7 +279,7 @@ impl Signature {
             kind: cfg.kind,
             bands: rows as u16,
             coeffs: cfg.coeffs,
-            values: vec![0.0; rows * (m + phases)],
+            values: vec![0.0; cfg.kind.value_count(rows as u16, cfg.coeffs)],
         };
         let Some(sums) = band_sums(img, bands, cols) else {
             return blank;
@@ -288,7 +294,7 @@ impl Signature {
             .map(|&g| Complex::new(g, 0.0))
             .collect();
         fft.process(&mut spectra);
-        let mut values = Vec::with_capacity(rows * (m + phases));
+        let mut values = Vec::with_capacity(blank.values.len());
         for band in spectra.chunks_exact(cols) {
             values.extend(band[..m].iter().map(|c| c.norm() as f32));
         }
@@ -311,7 +317,8 @@ impl Signature {
         self.coeffs
     }
     /// The magnitudes, band-major (`values()[band * coeffs + k]`), then for
-    /// [`SignatureKind::LogColourPhase`] the phase part (`[bands * coeffs + band * 8 + k - 1]`).
+    /// [`SignatureKind::LogColourPhase`] the phase part (`[bands * coeffs + band * p + k - 1]`,
+    /// p = min(8, coeffs − 1)).
     pub fn values(&self) -> &[f32] {
         &self.values
     }
@@ -374,7 +381,7 @@ impl Signature {
         }
         let bands = u16::from_le_bytes([rest[0], rest[1]]);
         let coeffs = u16::from_le_bytes([rest[2], rest[3]]);
-        let n = usize::from(bands) * (usize::from(coeffs) + kind.phase_coeffs(coeffs));
+        let n = kind.value_count(bands, coeffs);
         let body = &rest[4..];
         if body.len() != 4 * n {
             return Err(SignatureError::Truncated(format!(
@@ -404,7 +411,7 @@ impl Signature {
             )));
         }
         let magnitudes = usize::from(bands) * usize::from(coeffs);
-        if values.len() != usize::from(bands) * (usize::from(coeffs) + kind.phase_coeffs(coeffs)) {
+        if values.len() != kind.value_count(bands, coeffs) {
             return Err(SignatureError::Invalid(format!(
                 "{} values for a {bands}×{coeffs} signature",
                 values.len()
@@ -821,6 +828,11 @@ mod tests {
         let cfg = SignatureConfig::default();
         let a = Signature::from_image(&img, &cfg);
         assert_eq!(a.values().len(), 48 * (16 + 8));
+        // With only 4 coefficients the phases stop at k = 3.
+        let few = SignatureConfig::new(2, 8, 4, SignatureKind::LogColourPhase).unwrap();
+        let small = Signature::from_image(&img, &few);
+        assert_eq!(small.values().len(), 6 * (4 + 3));
+        assert_eq!(Signature::from_bytes(&small.to_bytes()).unwrap(), small);
         let close = |x: &[f32], y: &[f32]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 1e-4);
         let s = Signature::from_image(&shifted(&img, 37), &cfg);
         assert!(close(a.values(), s.values()));
