@@ -124,19 +124,24 @@ fn score_truth(
     Ok((kidnaps, changes))
 }
 
+/// The preset, with the `--config` file's keys written over it.
 fn load_config(args: &RunArgs) -> anyhow::Result<SessionConfig> {
+    let preset = SessionConfig::preset(&args.preset)?;
     let mut cfg = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            if path.extension().is_some_and(|e| e == "json") {
+            let overrides: Value = if path.extension().is_some_and(|e| e == "json") {
                 serde_json::from_str(&text)
                     .with_context(|| format!("parsing {}", path.display()))?
             } else {
                 toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
-            }
+            };
+            preset
+                .with_overrides(&overrides)
+                .with_context(|| format!("applying {}", path.display()))?
         }
-        None => SessionConfig::preset(&args.preset)?,
+        None => preset,
     };
     if let Some(seed) = args.seed {
         cfg.seed = seed;

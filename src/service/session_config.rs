@@ -17,44 +17,24 @@ pub fn resolve(req: &CreateSession) -> Result<(SessionConfig, String), ApiError>
     }
     let base = SessionConfig::preset(req.preset.as_deref().unwrap_or("auto"))
         .map_err(|e| invalid("preset", e.reason))?;
-    let mut merged = serde_json::to_value(&base).map_err(|e| invalid("config", e.to_string()))?;
-    if let Some(overrides) = &req.config {
-        let Value::Object(o) = overrides else {
-            return Err(invalid("config", "must be a JSON object".to_owned()));
-        };
-        if o.contains_key("mode") {
-            return Err(invalid(
-                "config.mode",
-                "set the mode at the top level".to_owned(),
-            ));
-        }
-        merge(&mut merged, o, "config")?;
-    }
-    if let Value::Object(m) = &mut merged {
-        m.insert("mode".into(), Value::String(mode.clone()));
-    }
-    let config: SessionConfig =
-        serde_json::from_value(merged).map_err(|e| invalid("config", e.to_string()))?;
-    Ok((config, mode))
-}
-
-/// Writes `overrides` into `base`, refusing keys `base` does not have.
-fn merge(base: &mut Value, overrides: &Map<String, Value>, path: &str) -> Result<(), ApiError> {
-    let Value::Object(target) = base else {
-        return Err(invalid(path, "is not an object".to_owned()));
+    let mut overrides = req
+        .config
+        .clone()
+        .unwrap_or_else(|| Value::Object(Map::new()));
+    let Value::Object(o) = &mut overrides else {
+        return Err(invalid("config", "must be a JSON object".to_owned()));
     };
-    for (key, value) in overrides {
-        let field = format!("{path}.{key}");
-        match target.get_mut(key) {
-            None => return Err(invalid(&field, "is not a configuration key".to_owned())),
-            Some(slot @ Value::Object(_)) => match value {
-                Value::Object(inner) => merge(slot, inner, &field)?,
-                _ => *slot = value.clone(),
-            },
-            Some(slot) => *slot = value.clone(),
-        }
+    if o.contains_key("mode") {
+        return Err(invalid(
+            "config.mode",
+            "set the mode at the top level".to_owned(),
+        ));
     }
-    Ok(())
+    o.insert("mode".into(), Value::String(mode.clone()));
+    let config = base
+        .with_overrides(&overrides)
+        .map_err(|e| invalid(&e.field, e.reason))?;
+    Ok((config, mode))
 }
 
 fn invalid(field: &str, detail: String) -> ApiError {

@@ -450,6 +450,29 @@ pub struct ConfigError {
     pub reason: String,
 }
 
+/// Writes `overrides` into `base`, refusing keys `base` does not have.
+fn merge(
+    base: &mut serde_json::Value,
+    overrides: &serde_json::Map<String, serde_json::Value>,
+    path: &str,
+) -> Result<(), ConfigError> {
+    let serde_json::Value::Object(target) = base else {
+        return Err(bad(path, "is not an object"));
+    };
+    for (key, value) in overrides {
+        let field = format!("{path}.{key}");
+        match target.get_mut(key) {
+            None => return Err(bad(&field, "is not a configuration key")),
+            Some(slot @ serde_json::Value::Object(_)) => match value {
+                serde_json::Value::Object(inner) => merge(slot, inner, &field)?,
+                _ => *slot = value.clone(),
+            },
+            Some(slot) => *slot = value.clone(),
+        }
+    }
+    Ok(())
+}
+
 fn bad(field: &str, reason: &str) -> ConfigError {
     ConfigError {
         field: field.into(),
@@ -528,6 +551,18 @@ impl SessionConfig {
                 ),
             )),
         }
+    }
+
+    /// This configuration with `overrides` (a partial configuration, as JSON) written over it
+    /// key by key; unknown keys and values of the wrong type are refused with their field
+    /// (`config.stages.loop_closure`).
+    pub fn with_overrides(&self, overrides: &serde_json::Value) -> Result<Self, ConfigError> {
+        let mut merged = serde_json::to_value(self).map_err(|e| bad("config", &e.to_string()))?;
+        let serde_json::Value::Object(o) = overrides else {
+            return Err(bad("config", "must be an object (a table in TOML)"));
+        };
+        merge(&mut merged, o, "config")?;
+        serde_json::from_value(merged).map_err(|e| bad("config", &e.to_string()))
     }
 
     /// Checks every value once, so the engine can trust them.
@@ -690,6 +725,33 @@ impl SessionConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overrides_are_written_over_a_preset_key_by_key() {
+        let base = SessionConfig::preset("baseline-mcl").unwrap();
+        let cfg = base
+            .with_overrides(&serde_json::json!({"seed": 9, "stages": {"loop_closure": true}}))
+            .unwrap();
+        assert_eq!(cfg.seed, 9);
+        assert_eq!(
+            cfg.stages,
+            StageSwitches {
+                loop_closure: true,
+                ..StageSwitches::baseline()
+            }
+        );
+        assert_eq!(cfg.sensors, base.sensors);
+        let unknown = base
+            .with_overrides(&serde_json::json!({"stages": {"loop_closur": true}}))
+            .unwrap_err();
+        assert_eq!(unknown.field, "config.stages.loop_closur");
+        let wrong_type = base
+            .with_overrides(&serde_json::json!({"seed": "nine"}))
+            .unwrap_err();
+        assert_eq!(wrong_type.field, "config");
+        assert!(base.with_overrides(&serde_json::json!([1])).is_err());
+        assert_eq!(base.with_overrides(&serde_json::json!({})).unwrap(), base);
+    }
 
     #[test]
     fn presets_are_valid_and_baseline_turns_stages_off() {
