@@ -549,7 +549,7 @@ fn merge_moments(parts: Vec<Vec<Moments>>, count: usize) -> Vec<Moments> {
 /// satisfies gap < d ≤ gap + width, labelled with the component that reached them first; and for
 /// each ring pixel the component pixel its BFS chain started from (the shadow pixel it is the lit
 /// counterpart of).
-pub(super) fn ring_labels(
+fn ring_labels(
     mask: &[u8],
     labels: &Labels,
     kept: &[bool],
